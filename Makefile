@@ -1,0 +1,32 @@
+# pndmp: two commands do all set-up on a fresh Debian machine with Python 3.11+.
+#   make demo   run the main end-to-end job (builds .venv on first use)
+#   make test   run the test suite (builds .venv on first use)
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+OUT ?= out
+EXTRAS := test,sim,plot,bag,data,cli
+
+.PHONY: test demo bench lint clean venv
+
+venv: $(VENV)/.installed
+
+$(VENV)/.installed: setup.py
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e ".[$(EXTRAS)]"
+	touch $@
+
+test: venv
+	$(PY) -m flake8 pndmp_core pndmp_ros pndmp_sim_bridge launch bench test
+	$(PY) -m pytest -q test
+
+demo: venv
+	$(VENV)/bin/pndmp demo letters --out $(OUT)/demo
+
+bench: venv
+	$(PY) -m pip install --quiet -e ".[$(EXTRAS),bench]"
+	$(PY) bench/core.py
+
+clean:
+	rm -rf $(VENV) $(OUT) *.egg-info

@@ -1,0 +1,1 @@
+"""pndmp_sim_bridge."""
