@@ -1,0 +1,311 @@
+"""Gaussian mixture regression (spec section 2).
+
+A mixture ``p(S) = sum_k pi_k N(S | mu_k, Sigma_k)`` over a joint variable ``S`` is split into an
+input block ``I`` and an output block ``O`` given as index lists (any split works: GMR is
+symmetric). At an input value ``x``:
+
+- responsibilities ``h_k(x) = pi_k N(x | mu_k^I, Sigma_k^II) / sum_j pi_j N(x | mu_j^I,
+  Sigma_j^II)``, computed in log space with a max-shifted log-sum-exp;
+- conditional means ``m_k(x) = mu_k^O + Sigma_k^OI (Sigma_k^II)^-1 (x - mu_k^I)`` and the
+  mixture mean ``E[y | x] = sum_k h_k m_k``;
+- covariance by the law of total covariance in its cancellation-free form
+  ``Cov[y | x] = sum_k h_k (Sigma_k^{O|I} + (m_k - E)(m_k - E)^T)``, a sum of positive
+  semi-definite terms with non-negative weights, so positive semi-definite by construction
+  (the textbook ``sum_k h_k (C_k + m_k m_k^T) - E E^T`` subtracts large nearly equal numbers).
+
+All per-component quantities (Cholesky factors of ``Sigma^II``, regression coefficients,
+Schur complements) depend only on the mixture, not on the queries: :func:`gmr_condition`
+computes them once into a :class:`GMRConditioner`, whose ``predict`` is a handful of
+vectorised array operations over (queries x components). :func:`gmr_predict` does both in one
+call. The hot path of trajectory generation keeps a conditioner and calls ``predict``.
+
+References
+----------
+Positive and negative demonstrations-based dynamic motion primitive, Int. J. Advanced Robotic
+Systems, 2023, doi:10.1177/17298806231152997.
+"""
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+from scipy.linalg.lapack import dtrtri as _trtri
+
+from ._validation import check_array
+
+__all__ = ["GMRConditioner", "gmr_condition", "gmr_predict"]
+
+_LOG_2PI = np.log(2.0 * np.pi)
+
+
+def _check_indices(indices, n_features, name):
+    """Return ``indices`` as a 1-D int array of unique values in [0, n_features)."""
+    if isinstance(indices, (numbers.Integral, np.integer)) and not isinstance(indices, bool):
+        indices = [indices]
+    arr = np.asarray(indices)
+    if arr.ndim != 1 or arr.size == 0:
+        raise ValueError(f"{name} must be a non-empty 1-D list of integers, got {indices!r}.")
+    if not np.issubdtype(arr.dtype, np.integer):
+        raise ValueError(f"{name} must be a non-empty 1-D list of integers, got {indices!r}.")
+    arr = arr.astype(int)
+    if np.any(arr < 0) or np.any(arr >= n_features):
+        raise ValueError(
+            f"{name} must be in [0, {n_features - 1}], got {arr.tolist()}."
+        )
+    if np.unique(arr).size != arr.size:
+        raise ValueError(f"{name} must not repeat an index, got {arr.tolist()}.")
+    return arr
+
+
+def _check_mixture(weights, means, covariances):
+    """Validate mixture parameters; return float arrays (copies)."""
+    means = check_array(means, "means", ndim=2)
+    n_components, n_features = means.shape
+    weights = check_array(weights, "weights", ndim=1)
+    if weights.shape != (n_components,):
+        raise ValueError(
+            f"weights must have shape ({n_components},), got {weights.shape}."
+        )
+    if np.any(weights < 0) or not np.any(weights > 0):
+        raise ValueError(
+            f"weights must be non-negative with a positive sum, got {weights.tolist()}."
+        )
+    covariances = check_array(covariances, "covariances", ndim=3)
+    if covariances.shape != (n_components, n_features, n_features):
+        raise ValueError(
+            f"covariances must have shape {(n_components, n_features, n_features)}, "
+            f"got {covariances.shape}."
+        )
+    return weights / weights.sum(), means, covariances
+
+
+class GMRConditioner:
+    """Per-component quantities of a mixture for one input/output split.
+
+    Built by :func:`gmr_condition`; do not construct directly. Attributes (K = n_components,
+    n_in = number of input variables, n_out = number of output variables):
+
+    Attributes
+    ----------
+    log_weights : ndarray of shape (K,)
+        ``log pi_k`` (``-inf`` for a zero weight).
+    means_in : ndarray of shape (K, n_in)
+        ``mu_k^I``.
+    means_out : ndarray of shape (K, n_out)
+        ``mu_k^O``.
+    prec_chol_in : ndarray of shape (K, n_in, n_in)
+        Upper triangular ``P_k = L_k^-T`` with ``Sigma_k^II = L_k L_k^T``, so that
+        ``(x - mu)^T (Sigma^II)^-1 (x - mu) = ||P_k^T (x - mu)||^2``.
+    log_norm_in : ndarray of shape (K,)
+        ``log pi_k - n_in/2 log(2 pi) - 1/2 log det Sigma_k^II``.
+    coef : ndarray of shape (K, n_out, n_in)
+        Regression coefficients ``Sigma_k^OI (Sigma_k^II)^-1``.
+    cond_cov : ndarray of shape (K, n_out, n_out)
+        Schur complements ``Sigma_k^OO - Sigma_k^OI (Sigma_k^II)^-1 Sigma_k^IO`` (symmetrised).
+    """
+
+    def __init__(self, log_weights, means_in, means_out, prec_chol_in, coef, cond_cov):
+        self.log_weights = log_weights
+        self.means_in = means_in
+        self.means_out = means_out
+        self.prec_chol_in = prec_chol_in
+        self.coef = coef
+        self.cond_cov = cond_cov
+        log_det_prec = np.log(np.diagonal(prec_chol_in, axis1=1, axis2=2)).sum(axis=1)
+        self.log_norm_in = log_weights - 0.5 * means_in.shape[1] * _LOG_2PI + log_det_prec
+
+    @property
+    def n_inputs(self):
+        """Number of input variables n_in."""
+        return self.means_in.shape[1]
+
+    @property
+    def n_outputs(self):
+        """Number of output variables n_out."""
+        return self.means_out.shape[1]
+
+    def _log_resp(self, X_in):
+        """Log responsibilities, component-major: (K, n), and the differences (K, n, n_in).
+
+        Arrays are laid out with the component axis first so that the reductions over
+        components run along the leading axis (element-wise over contiguous rows), which is
+        several times faster in numpy than reducing a short trailing axis.
+        """
+        diff = X_in[None, :, :] - self.means_in[:, None, :]           # (K, n, n_in)
+        if self.n_inputs == 1:
+            z2 = np.square(diff[:, :, 0] * self.prec_chol_in[:, 0, :1])
+        else:
+            z = np.matmul(diff, self.prec_chol_in)                     # P^T d, row form
+            z2 = np.einsum("kni,kni->kn", z, z)
+        log_joint = self.log_norm_in[:, None] - 0.5 * z2              # (K, n)
+        top = np.max(log_joint, axis=0)
+        with np.errstate(under="ignore"):
+            log_norm = top + np.log(np.exp(log_joint - top).sum(axis=0))
+        return log_joint - log_norm, diff
+
+    def responsibilities(self, X_in):
+        """Responsibilities ``h_k(x)`` for trusted input of shape (n, n_in) -> (n, K)."""
+        return np.exp(self._log_resp(X_in)[0]).T
+
+    def predict(self, X_in, return_covariance=True):
+        """Conditional mean and covariance at every query.
+
+        Parameters
+        ----------
+        X_in : ndarray of shape (n_samples, n_in)
+            Input values (trusted: no validation here; :func:`gmr_predict` validates).
+        return_covariance : bool, default=True
+            Also return the conditional covariance.
+
+        Returns
+        -------
+        mean : ndarray of shape (n_samples, n_out)
+        covariance : ndarray of shape (n_samples, n_out, n_out)
+            Only when ``return_covariance``.
+        """
+        log_h, diff = self._log_resp(X_in)
+        h = np.exp(log_h)                                              # (K, n)
+        # conditional means m_k(x) = mu_k^O + coef_k (x - mu_k^I), shape (K, n, n_out)
+        cond_means = np.matmul(diff, self.coef.transpose(0, 2, 1))
+        cond_means += self.means_out[:, None, :]
+        hm = h[:, :, None] * cond_means
+        mean = hm.sum(axis=0)                                          # (n, n_out)
+        if not return_covariance:
+            return mean
+        n_comp, n = h.shape
+        n_out = self.n_outputs
+        dev = cond_means - mean[None]                                  # (K, n, n_out)
+        cov = (h.T @ self.cond_cov.reshape(n_comp, n_out * n_out)).reshape(n, n_out, n_out)
+        hdev = h[:, :, None] * dev
+        cov += np.matmul(hdev.transpose(1, 2, 0), dev.transpose(1, 0, 2))
+        return mean, cov
+
+
+def gmr_condition(weights, means, covariances, input_indices, output_indices=None):
+    """Precompute the per-component GMR quantities for one input/output split.
+
+    Parameters
+    ----------
+    weights : array-like of shape (n_components,)
+        Mixture weights pi_k (non-negative; renormalised to sum to 1).
+    means : array-like of shape (n_components, n_features)
+        Component means mu_k.
+    covariances : array-like of shape (n_components, n_features, n_features)
+        Full component covariances Sigma_k; each input block must be positive definite.
+    input_indices : int or array-like of int
+        Indices of the conditioning variables I (e.g. ``[0]`` for the phase s).
+    output_indices : array-like of int, default=None
+        Indices of the predicted variables O; None means all variables not in I.
+
+    Returns
+    -------
+    GMRConditioner
+
+    Raises
+    ------
+    ValueError
+        Bad shapes, bad or overlapping indices, or an input block that is not positive definite.
+    """
+    weights, means, covariances = _check_mixture(weights, means, covariances)
+    n_components, n_features = means.shape
+    idx_in = _check_indices(input_indices, n_features, "input_indices")
+    if output_indices is None:
+        idx_out = np.setdiff1d(np.arange(n_features), idx_in)
+        if idx_out.size == 0:
+            raise ValueError(
+                "output_indices must be non-empty; input_indices covers all "
+                f"{n_features} features."
+            )
+    else:
+        idx_out = _check_indices(output_indices, n_features, "output_indices")
+    common = np.intersect1d(idx_in, idx_out)
+    if common.size:
+        raise ValueError(
+            f"input_indices and output_indices must be disjoint, got both containing "
+            f"{common.tolist()}."
+        )
+    n_in = idx_in.size
+    s_ii = covariances[:, idx_in[:, None], idx_in[None, :]]            # (K, n_in, n_in)
+    s_oi = covariances[:, idx_out[:, None], idx_in[None, :]]           # (K, n_out, n_in)
+    s_oo = covariances[:, idx_out[:, None], idx_out[None, :]]          # (K, n_out, n_out)
+    try:
+        chol = np.linalg.cholesky(0.5 * (s_ii + s_ii.transpose(0, 2, 1)))
+    except np.linalg.LinAlgError:
+        raise ValueError(
+            "covariances must have a positive definite input block for every component; "
+            "raise the eigenvalue floor of the mixture."
+        ) from None
+    if n_in == 1:
+        prec_chol = 1.0 / chol
+    else:
+        prec_chol = np.empty_like(chol)
+        for k in range(n_components):
+            # P_k = L_k^-T: inverse of the triangular factor by LAPACK trtri (what a
+            # triangular solve against the identity computes, without its per-call overhead).
+            inv_l, info = _trtri(chol[k], lower=1)
+            prec_chol[k] = inv_l.T
+    w = s_oi @ prec_chol                                               # Sigma^OI L^-T
+    coef = w @ prec_chol.transpose(0, 2, 1)                            # Sigma^OI Sigma^II^-1
+    cond_cov = s_oo - w @ w.transpose(0, 2, 1)
+    cond_cov = 0.5 * (cond_cov + cond_cov.transpose(0, 2, 1))
+    with np.errstate(divide="ignore"):
+        log_weights = np.log(weights)
+    return GMRConditioner(log_weights, means[:, idx_in], means[:, idx_out], prec_chol, coef,
+                          cond_cov)
+
+
+def gmr_predict(weights, means, covariances, X_in, input_indices, output_indices=None):
+    """Gaussian mixture regression: mean and covariance of the outputs given the inputs.
+
+    Parameters
+    ----------
+    weights : array-like of shape (n_components,)
+        Mixture weights pi_k.
+    means : array-like of shape (n_components, n_features)
+        Component means.
+    covariances : array-like of shape (n_components, n_features, n_features)
+        Full component covariances.
+    X_in : array-like of shape (n_samples, n_in)
+        Query values of the input variables, in the order of ``input_indices``. A 1-D array
+        is accepted when there is a single input variable (one query per entry).
+    input_indices : int or array-like of int
+        Indices of the input variables I.
+    output_indices : array-like of int, default=None
+        Indices of the output variables O, in the order wanted; None = all the others.
+
+    Returns
+    -------
+    mean : ndarray of shape (n_samples, n_out)
+        ``E[S_O | S_I = x]``.
+    covariance : ndarray of shape (n_samples, n_out, n_out)
+        ``Cov[S_O | S_I = x]`` (positive semi-definite by construction).
+
+    Raises
+    ------
+    ValueError
+        Bad shapes or indices (see :func:`gmr_condition`), or ``X_in`` with the wrong number
+        of columns.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> mean, cov = gmr_predict([1.0], [[0.0, 1.0]], [[[1.0, 0.5], [0.5, 1.0]]],
+    ...                         [[2.0]], [0], [1])
+    >>> mean.round(6).tolist(), cov.round(6).tolist()
+    ([[2.0]], [[[0.75]]])
+    """
+    cond = gmr_condition(weights, means, covariances, input_indices, output_indices)
+    try:
+        ndim = np.ndim(X_in)
+    except ValueError:  # ragged nested lists: let check_array word the error
+        ndim = 2
+    if ndim == 1 and cond.n_inputs == 1:
+        X = check_array(X_in, "X_in", ndim=1)[:, None]
+    else:
+        X = check_array(X_in, "X_in", ndim=2)
+    if X.shape[1] != cond.n_inputs:
+        raise ValueError(
+            f"X_in must have {cond.n_inputs} columns (one per input index), "
+            f"got {X.shape[1]}."
+        )
+    return cond.predict(X)

@@ -1,0 +1,65 @@
+"""Seeded data factories shared by the mixture and GMR tests."""
+import os
+
+import numpy as np
+import pytest
+
+LETTERS_DIR = os.path.join(os.path.dirname(__file__), "..", "..", "..", "shared", "data",
+                           "2Dletters")
+
+
+def make_mixture(rng, n_components, n_features, spread=3.0):
+    """Random mixture: weights on the simplex, means ~ N(0, spread^2), well-conditioned SPD."""
+    weights = rng.dirichlet(np.ones(n_components))
+    means = spread * rng.normal(size=(n_components, n_features))
+    a = rng.normal(size=(n_components, n_features, n_features))
+    covariances = a @ a.transpose(0, 2, 1) / n_features + 0.2 * np.eye(n_features)
+    return weights, means, covariances
+
+
+def sample_mixture(rng, weights, means, covariances, n_samples):
+    """Draw n_samples from a mixture (component counts from a multinomial)."""
+    counts = rng.multinomial(n_samples, weights)
+    parts = [rng.multivariate_normal(m, c, size=n) for m, c, n in zip(means, covariances, counts)]
+    return np.concatenate(parts, axis=0)
+
+
+def letter_joint_data(letter="B", n_demos=10):
+    """Joint [phase, position] points of a 2D letter: (n_demos * 200, 3).
+
+    A simple stand-in for the DMP's [s, f] data: the phase s = exp(-4.6 x), x = t / T, as
+    the input and the two positions as outputs. Returns None if the data folder is absent.
+    """
+    path = os.path.join(LETTERS_DIR, f"{letter}.npz")
+    if not os.path.exists(path):
+        return None
+    pos = np.load(path)["pos"][:n_demos]                    # (n_demos, 2, 200)
+    n_steps = pos.shape[2]
+    phase = np.exp(-4.6 * np.linspace(0.0, 1.0, n_steps))
+    rows = [np.column_stack([phase, demo.T]) for demo in pos]
+    return np.concatenate(rows, axis=0)
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(0)
+
+
+@pytest.fixture(scope="session")
+def mixture_factory():
+    """The :func:`make_mixture` factory (fixtures cannot be imported as functions)."""
+    return make_mixture
+
+
+@pytest.fixture(scope="session")
+def sampler():
+    """The :func:`sample_mixture` factory."""
+    return sample_mixture
+
+
+@pytest.fixture(scope="session")
+def letter_b():
+    data = letter_joint_data("B")
+    if data is None:
+        pytest.skip(f"letter data folder absent: {os.path.abspath(LETTERS_DIR)}")
+    return data
