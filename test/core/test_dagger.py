@@ -1,0 +1,188 @@
+"""Tests of pndmp_core.dagger: informative negatives, the 2-D executor, the DAgger loop."""
+import re
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from pndmp_core.dagger import (CircleObstacleExecutor, Contact, DaggerResult, Executor,
+                               Outcome, informative_negative, shape_rmse)
+
+
+def _line(n=200, start=(0.0, 0.0), goal=(10.0, 0.0)):
+    x = np.linspace(0.0, 1.0, n)[:, None]
+    return np.asarray(start) + x * (np.asarray(goal) - np.asarray(start))
+
+
+def _traj(path, duration=2.0):
+    """A trajectory value as the executor reads it (t and position only)."""
+    return SimpleNamespace(t=np.linspace(0.0, duration, len(path)), position=path)
+
+
+# --------------------------------------------------------------------------- informative_negative
+
+def test_informative_negative_single_contact_closed_form():
+    plan = _line()
+    contact = Contact(index=100, point=plan[100], normal=np.array([0.0, 2.0]), depth=0.8)
+    neg = informative_negative(plan, [contact], push=0.5, window=30)
+    # at the contact: displaced by push * depth along the unit normal
+    np.testing.assert_allclose(neg[100] - plan[100], [0.0, 0.4], atol=1e-12)
+    # raised cosine: half the displacement at half the window, none beyond it
+    np.testing.assert_allclose(neg[115] - plan[115], [0.0, 0.2], atol=1e-12)
+    np.testing.assert_allclose(neg[:70], plan[:70], atol=0)
+    np.testing.assert_allclose(neg[131:], plan[131:], atol=0)
+
+
+def test_informative_negative_does_not_mutate_inputs():
+    plan = _line()
+    keep = plan.copy()
+    normal = np.array([0.0, 1.0])
+    informative_negative(plan, [Contact(50, plan[50], normal, 1.0)], executed=plan[:60])
+    np.testing.assert_array_equal(plan, keep)
+    np.testing.assert_array_equal(normal, [0.0, 1.0])
+
+
+def test_informative_negative_extends_cut_path_with_plan():
+    plan = _line()
+    executed = plan[:80] + np.array([0.0, 0.3])  # deflected and cut at waypoint 79
+    neg = informative_negative(plan, [Contact(79, plan[79], [0.0, 1.0], 0.2)], window=5,
+                               executed=executed)
+    np.testing.assert_allclose(neg[:74], executed[:74])
+    np.testing.assert_allclose(neg[85:], plan[85:])
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 199), st.floats(0.0, 2.0),
+                          st.floats(-np.pi, np.pi)), min_size=1, max_size=6),
+       st.integers(1, 60), st.floats(0.05, 2.0))
+def test_informative_negative_bounded_and_smooth(raw, window, push):
+    plan = _line()
+    contacts = [Contact(i, plan[i], np.array([np.cos(a), np.sin(a)]), d) for i, d, a in raw]
+    neg = informative_negative(plan, contacts, push=push, window=window)
+    disp = np.linalg.norm(neg - plan, axis=1)
+    # never more than push * the deepest contact (a convex combination times an envelope <= 1)
+    assert disp.max() <= push * max(d for _, d, _ in raw) + 1e-12
+    # zero outside every window
+    far = np.ones(len(plan), bool)
+    for i, _, _ in raw:
+        far[max(0, i - window + 1): i + window] = False
+    assert np.all(disp[far] == 0)
+    # continuity: neighbour steps bounded by the bump's largest slope (pi/2 per half-width)
+    # plus the blending of directions between contacts
+    step = np.linalg.norm(np.diff(neg - plan, axis=0), axis=1)
+    assert step.max() <= push * max(d for _, d, _ in raw) * (np.pi / window + 2.0) + 1e-9
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(contacts=[]), "contacts must not be empty, got 0 contacts."),
+    (dict(push=0.0), "push must be in (0, inf), got 0.0."),
+    (dict(window=0), "window must be in [1, inf), got 0."),
+    (dict(contacts=[Contact(200, [0, 0], [0, 1], 1.0)]),
+     "contact indices must be in [0, 199], got [200.0]."),
+    (dict(contacts=[Contact(5, [0, 0], [0, 0], 1.0)]),
+     "contact normals must be non-zero vectors."),
+    (dict(contacts=[Contact(5, [0, 0], [0, 1], -1.0)]),
+     "contact depths must be finite and >= 0, got [-1.0]."),
+    (dict(executed=np.zeros((201, 2))),
+     "executed must have shape (n_exec <= 200, 2), got (201, 2)."),
+])
+def test_informative_negative_errors(kwargs, message):
+    args = dict(contacts=[Contact(5, [0, 0], [0, 1], 1.0)])
+    args.update(kwargs)
+    contacts = args.pop("contacts")
+    with pytest.raises(ValueError, match=re.escape(message)):
+        informative_negative(_line(), contacts, **args)
+
+
+# --------------------------------------------------------------------------- executor
+
+def _dense_clearance(path, center, radius, margin, n_sub=400):
+    """Reference: clearance by dense sampling of every segment."""
+    u = np.linspace(0.0, 1.0, n_sub)[None, :, None]
+    pts = path[:-1, None, :] + u * (path[1:] - path[:-1])[:, None, :]
+    return np.linalg.norm(pts - center, axis=-1).min() - radius - margin
+
+
+def test_executor_is_an_executor():
+    assert isinstance(CircleObstacleExecutor([0.0, 0.0], 1.0), Executor)
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 10_000), st.floats(0.2, 3.0), st.floats(0.0, 0.5))
+def test_executor_clearance_matches_dense_sampling(seed, radius, margin):
+    rng = np.random.default_rng(seed)
+    path = np.cumsum(rng.normal(scale=0.5, size=(30, 2)), axis=0)
+    center = path[rng.integers(30)] + rng.normal(scale=1.0, size=2)
+    ex = CircleObstacleExecutor(center, radius, margin=margin)
+    out = ex.execute(_traj(path))
+    ref = _dense_clearance(path, center, radius, margin)
+    # dense sampling can only overestimate the true segment minimum
+    assert out.min_clearance <= ref + 1e-12
+    assert ref - out.min_clearance < 1e-3 * (1 + np.abs(path).max())
+    assert out.success == (out.min_clearance >= 0)
+
+
+def test_executor_contacts_point_into_the_obstacle():
+    path = _line()
+    center = np.array([5.0, 0.3])
+    out = CircleObstacleExecutor(center, 1.0, margin=0.1).execute(_traj(path))
+    assert not out.success and out.contacts
+    for c in out.contacts:
+        np.testing.assert_allclose(np.linalg.norm(c.normal), 1.0)
+        # the normal points from the robot point to the centre
+        to_c = center - c.point
+        np.testing.assert_allclose(c.normal, to_c / np.linalg.norm(to_c), atol=1e-12)
+        # depth equals the clearance deficit at that point
+        np.testing.assert_allclose(c.depth, 1.1 - np.linalg.norm(to_c), atol=1e-12)
+        assert c.depth > 0
+    # a straight line at distance 0.3 from the centre: deepest deficit 1.1 - 0.3
+    np.testing.assert_allclose(out.min_clearance, 0.3 - 1.1, atol=1e-12)
+    # the negative is displaced toward the centre (positive y) at the deepest contact
+    deepest = max(out.contacts, key=lambda c: c.depth)
+    assert out.negative[deepest.index, 1] > path[deepest.index, 1] + 0.1
+
+
+def test_executor_stop_at_contact_cuts_the_path():
+    path = _line()
+    out = CircleObstacleExecutor([5.0, 0.0], 1.0, stop_at_contact=True).execute(_traj(path))
+    first = out.contacts[0].index
+    assert len(out.executed_path) == first + 1 == len(out.times)
+    assert all(c.index <= first for c in out.contacts)
+    assert out.negative.shape == path.shape
+
+
+def test_executor_success_when_clear():
+    path = _line()
+    out = CircleObstacleExecutor([5.0, 3.0], 1.0).execute(_traj(path))
+    assert out.success and out.contacts == [] and out.negative is None
+    assert out.first_contact is None
+    np.testing.assert_allclose(out.min_clearance, 2.0, atol=1e-12)
+
+
+def test_executor_errors():
+    with pytest.raises(ValueError, match=re.escape("radii must be finite and > 0, got [0.0].")):
+        CircleObstacleExecutor([0.0, 0.0], 0.0)
+    ex = CircleObstacleExecutor([0.0, 0.0], 1.0)
+    with pytest.raises(ValueError, match=re.escape("path must have 2 columns, got 3.")):
+        ex.clearance(np.zeros((5, 3)))
+
+
+# --------------------------------------------------------------------------- shape_rmse
+
+def test_shape_rmse_nearest_positive_and_resampling():
+    path = _line(200)
+    far = _line(50) + np.array([0.0, 2.0])
+    near = _line(80) + np.array([0.0, 0.5])  # different length: resampled, still a line
+    t = np.linspace(0, 1, 80)
+    np.testing.assert_allclose(shape_rmse(path, [far, (t, near)]), 0.5, atol=1e-12)
+    assert np.isnan(shape_rmse(path, []))
+
+
+def test_outcome_first_contact_is_earliest():
+    out = Outcome(True, np.zeros((3, 2)), np.zeros(3),
+                  contacts=[Contact(7, [1.0, 1.0], [0, 1], 0.1),
+                            Contact(2, [2.0, 0.0], [0, 1], 0.1)])
+    np.testing.assert_array_equal(out.first_contact, [2.0, 0.0])
+    assert DaggerResult(True, 1, "success", [], None).negatives == []
