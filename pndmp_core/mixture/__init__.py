@@ -1,0 +1,30 @@
+"""Gaussian mixtures fitted with positive and negative samples (spec sections 2, 4, 5).
+
+Notation: U = {u_i} positive points (N_U), V = {v_j} negative points (N_V), lambda the
+negative weight (``negative_weight``), rho the mass floor (``mass_floor``), c the covariance
+cap (``covariance_cap``), kappa the trust region (``trust_region``); pi_k, mu_k, Sigma_k the
+weights, means and full covariances of K components. The objective is
+``L = (1/N_U) sum_i log p(u_i) - lambda (1/N_V) sum_j log p(v_j)``.
+"""
+from ._base import ConvergenceWarning
+from ._gaussian import (Standardizer, floor_eigenvalues, log_gaussian_density,
+                        precision_cholesky)
+from ._match import match_components, symmetric_kl
+from ._pnem import PNGaussianMixture, estimate_signed_parameters
+from ._pnkmeans import PNKMeans, initial_mixture, kmeans_plusplus, pn_kmeans
+
+__all__ = [
+    "ConvergenceWarning",
+    "PNGaussianMixture",
+    "PNKMeans",
+    "Standardizer",
+    "estimate_signed_parameters",
+    "floor_eigenvalues",
+    "initial_mixture",
+    "kmeans_plusplus",
+    "log_gaussian_density",
+    "match_components",
+    "pn_kmeans",
+    "precision_cholesky",
+    "symmetric_kl",
+]

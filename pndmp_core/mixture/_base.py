@@ -1,0 +1,310 @@
+"""The fitting loop shared by the mixture estimators (spec section 4, "Monotone ascent").
+
+``_BaseMixture.fit`` owns the loop; subclasses provide ``_initial_parameters`` and
+``_m_step``. One iteration:
+
+1. E-step at the current parameters: ``_e_step`` gives ``(log_prob_norm, log_resp)`` for the
+   positives and the negatives (log space, log-sum-exp).
+2. M-step: candidate parameters from the subclass.
+3. Objective ``L`` of the candidate. The log-densities computed for it are exactly the next
+   E-step's, so each iteration factorises every covariance once and evaluates the densities
+   once (as scikit-learn does), backtracking aside.
+4. Accept when ``L_new >= L_old - c eps max(1, |L_old|)`` (``c = ACCEPT_ROUNDOFF``); otherwise
+   backtrack along ``theta_old + beta (theta_new - theta_old)``, ``beta = 1/2, 1/4, ...,
+   2^-30`` (convex combinations keep the weights normalised and the covariances positive
+   definite). If no ``beta`` is accepted the fit stops with ``stalled_ = True``.
+5. Converged when the accepted improvement is below ``tol``.
+
+The objective is ``L = mean_i log p(u_i) - lambda mean_j log p(v_j)`` evaluated in the
+standardised coordinates of the positives (``objective_history_``, ``lower_bound_``);
+``score`` reports it in data units.
+"""
+from __future__ import annotations
+
+import logging
+import warnings
+
+import numpy as np
+
+from .._validation import check_array, check_is_fitted, check_random_state, check_shape
+from ._gaussian import Standardizer, log_gaussian_density, precision_cholesky
+from ._pnkmeans import _check_negatives
+
+__all__ = ["ConvergenceWarning"]
+
+logger = logging.getLogger(__name__)
+
+#: acceptance slack in units of eps * max(1, |L_old|) (plain EM shows ~1e-15 decreases)
+ACCEPT_ROUNDOFF = 100.0
+#: smallest backtracking step 2^-30
+MIN_STEP = 2.0 ** -30
+
+
+class ConvergenceWarning(UserWarning):
+    """The fit ran out of ``max_iter`` before the objective settled."""
+
+
+def _e_step(X, weights, means, prec_chol):
+    """E-step in log space.
+
+    Parameters
+    ----------
+    X : ndarray of shape (n_samples, n_features)
+    weights : ndarray of shape (n_components,)
+    means : ndarray of shape (n_components, n_features)
+    prec_chol : ndarray of shape (n_components, n_features, n_features)
+
+    Returns
+    -------
+    log_prob_norm : ndarray of shape (n_samples,)
+        ``log p(x_i)``.
+    log_resp : ndarray of shape (n_samples, n_components)
+        ``log pi_k N_k(x_i) - log p(x_i)``.
+    weighted : ndarray of shape (n_samples, n_components)
+        ``log pi_k N_k(x_i)`` (kept for the density-weighted variant).
+    """
+    with np.errstate(divide="ignore"):
+        weighted = log_gaussian_density(X, means, prec_chol=prec_chol) + np.log(weights)
+    top = weighted.max(axis=1)
+    with np.errstate(under="ignore"):
+        log_prob_norm = top + np.log(np.exp(weighted - top[:, None]).sum(axis=1))
+    return log_prob_norm, weighted - log_prob_norm[:, None], weighted
+
+
+class _State:
+    """Parameters with their Cholesky factors, E-step results and objective."""
+
+    __slots__ = ("weights", "means", "covariances", "prec_chol", "lpn_u", "log_resp_u",
+                 "weighted_u", "lpn_v", "log_resp_v", "weighted_v", "objective")
+
+    @property
+    def params(self):
+        return self.weights, self.means, self.covariances
+
+
+def _evaluate(U, V, params, negative_weight):
+    """Factorise, run the E-step on both sets and compute L; returns a _State."""
+    s = _State()
+    s.weights, s.means, s.covariances = params
+    s.prec_chol = precision_cholesky(s.covariances)
+    s.lpn_u, s.log_resp_u, s.weighted_u = _e_step(U, s.weights, s.means, s.prec_chol)
+    s.objective = float(np.mean(s.lpn_u))
+    if V.shape[0] and negative_weight > 0:
+        s.lpn_v, s.log_resp_v, s.weighted_v = _e_step(V, s.weights, s.means, s.prec_chol)
+        s.objective -= negative_weight * float(np.mean(s.lpn_v))
+    else:
+        s.lpn_v = s.log_resp_v = s.weighted_v = None
+    return s
+
+
+def _blend(old, new, beta):
+    """``old + beta (new - old)`` for each of (weights, means, covariances)."""
+    return tuple(o + beta * (n - o) for o, n in zip(old, new))
+
+
+def _accepts(l_old, l_new):
+    return l_new >= l_old - ACCEPT_ROUNDOFF * np.finfo(float).eps * max(1.0, abs(l_old))
+
+
+class _BaseMixture:
+    """Loop, validation and scoring shared by the mixture estimators (private)."""
+
+    # ------------------------------------------------------------------ hooks
+    def _check_hyperparameters(self):  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def _initial_parameters(self, U, V, negative_weight, standardizer, rng):
+        """Standardised initial (weights, means, covariances) and init info."""
+        raise NotImplementedError  # pragma: no cover
+
+    def _m_step(self, U, V, negative_weight, state, context):
+        """Candidate standardised parameters from the E-step results in ``state``."""
+        raise NotImplementedError  # pragma: no cover
+
+    def _prepare(self, U, V, negative_weight, params0, standardizer):
+        """Per-fit context for ``_m_step`` (e.g. the trust-region reference); default None."""
+        return None
+
+    # ------------------------------------------------------------------ input
+    def _check_data(self, X_pos, X_neg):
+        U = check_array(X_pos, "X_pos", ndim=2)
+        V = _check_negatives(X_neg, U.shape[1])
+        if self.n_components > U.shape[0]:
+            raise ValueError(
+                f"n_components must be <= the number of positive samples ({U.shape[0]}), "
+                f"got {self.n_components}."
+            )
+        return U, V
+
+    def _check_X(self, X, name="X"):
+        X = check_array(X, name, ndim=2)
+        n_features = self.means_.shape[1]
+        if X.shape[1] != n_features:
+            raise ValueError(
+                f"{name} must have {n_features} features (as the fitted model), "
+                f"got {X.shape[1]}."
+            )
+        return X
+
+    # ------------------------------------------------------------------ loop
+    def _run(self, U, V, negative_weight, params, context, max_iter, tol):
+        """The accept/backtrack loop in standardised coordinates; returns a result dict."""
+        state = _evaluate(U, V, params, negative_weight)
+        history = [state.objective]
+        n_backtracks = 0
+        converged = stalled = False
+        n_iter = 0
+        for _ in range(max_iter):
+            new_params = self._m_step(U, V, negative_weight, state, context)
+            cand = _evaluate(U, V, new_params, negative_weight)
+            beta = 1.0
+            while not _accepts(state.objective, cand.objective):
+                beta *= 0.5
+                if beta < MIN_STEP:
+                    break
+                n_backtracks += 1
+                cand = _evaluate(U, V, _blend(state.params, new_params, beta), negative_weight)
+            if not _accepts(state.objective, cand.objective):
+                stalled = True
+                logger.info("stalled after %d iterations: no step in [2^-30, 1] keeps L >= "
+                            "%.12g", n_iter, state.objective)
+                break
+            improvement = cand.objective - state.objective
+            state = cand
+            n_iter += 1
+            history.append(state.objective)
+            if self.verbose:
+                logger.info("iteration %d: L = %.12g (step %g)", n_iter, state.objective, beta)
+            else:
+                logger.debug("iteration %d: L = %.12g (step %g)", n_iter, state.objective, beta)
+            if improvement < tol:
+                converged = True
+                break
+        return dict(state=state, history=history, n_iter=n_iter, converged=converged,
+                    stalled=stalled, n_backtracks=n_backtracks)
+
+    def fit(self, X_pos, X_neg=None):
+        """Fit the mixture to positives (and negatives).
+
+        Parameters
+        ----------
+        X_pos : array-like of shape (n_pos, n_features)
+            Positive points U.
+        X_neg : array-like of shape (n_neg, n_features), default=None
+            Negative points V; None or empty means plain EM.
+
+        Returns
+        -------
+        self
+        """
+        self._check_hyperparameters()
+        U_data, V_data = self._check_data(X_pos, X_neg)
+        std = (Standardizer.fit(U_data) if self.standardize
+               else Standardizer.identity(U_data.shape[1]))
+        U, V = std.transform(U_data), std.transform(V_data)
+        negative_weight = float(self.negative_weight) if V.shape[0] else 0.0
+        rng = check_random_state(self.random_state)
+        params0, init_info = self._initial_parameters(U, V, negative_weight, std, rng)
+        context = self._prepare(U, V, negative_weight, params0, std)
+        res = self._run(U, V, negative_weight, params0, context, self.max_iter, self.tol)
+        state = res["state"]
+        self.center_, self.scale_ = std.center.copy(), std.scale.copy()
+        self._standardizer = std
+        self.weights_, self.means_, self.covariances_ = std.params_to_data(*state.params)
+        self.objective_history_ = res["history"]
+        self.lower_bound_ = res["history"][-1]
+        self.n_iter_ = res["n_iter"]
+        self.converged_ = res["converged"]
+        self.stalled_ = res["stalled"]
+        self.n_backtracks_ = res["n_backtracks"]
+        self.init_n_iter_ = init_info.get("n_iter", 0)
+        self.init_cycled_ = init_info.get("cycled", False)
+        self.effective_negative_weight_ = negative_weight
+        if not self.converged_ and not self.stalled_:
+            warnings.warn(
+                f"{type(self).__name__} did not converge in max_iter={self.max_iter} "
+                f"iterations (last improvement above tol={self.tol}); increase max_iter or "
+                "tol.", ConvergenceWarning, stacklevel=2)
+        return self
+
+    # ------------------------------------------------------------------ scoring
+    def _data_prec(self):
+        return precision_cholesky(self.covariances_)
+
+    def score_samples(self, X):
+        """Log-density ``log p(x)`` in data units.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+
+        Returns
+        -------
+        ndarray of shape (n_samples,)
+        """
+        check_is_fitted(self, "weights_")
+        X = self._check_X(X)
+        return _e_step(X, self.weights_, self.means_, self._data_prec())[0]
+
+    def predict_proba(self, X):
+        """Responsibilities ``pi_k N_k(x) / p(x)``, shape (n_samples, n_components)."""
+        check_is_fitted(self, "weights_")
+        X = self._check_X(X)
+        return np.exp(_e_step(X, self.weights_, self.means_, self._data_prec())[1])
+
+    def predict(self, X):
+        """Most responsible component of each sample, shape (n_samples,)."""
+        return np.argmax(self.predict_proba(X), axis=1)
+
+    def score(self, X_pos, X_neg=None):
+        """Objective ``L = mean log p(u) - lambda mean log p(v)`` in data units.
+
+        Equals the standardised objective plus the log-Jacobian of the standardisation,
+        ``-(1 - lambda) sum log scale_`` (``-sum log scale_`` without negatives).
+        ``lambda`` is the estimator's ``negative_weight``.
+
+        Parameters
+        ----------
+        X_pos : array-like of shape (n_pos, n_features)
+        X_neg : array-like of shape (n_neg, n_features), default=None
+
+        Returns
+        -------
+        float
+        """
+        check_is_fitted(self, "weights_")
+        U = self._check_X(X_pos, "X_pos")
+        V = _check_negatives(X_neg, U.shape[1])
+        prec = self._data_prec()
+        value = float(np.mean(_e_step(U, self.weights_, self.means_, prec)[0]))
+        if V.shape[0] and self.negative_weight > 0:
+            value -= self.negative_weight * float(
+                np.mean(_e_step(V, self.weights_, self.means_, prec)[0]))
+        return value
+
+
+def check_given_parameters(weights, means, covariances, n_components, n_features, prefix):
+    """Validate user-given mixture parameters (data units); returns float arrays.
+
+    ``prefix`` is "" for the *_init arguments and "trust_region_reference " for the reference.
+    """
+    names = [f"{prefix}weights", f"{prefix}means", f"{prefix}covariances"]
+    if prefix == "":
+        names = ["weights_init", "means_init", "covariances_init"]
+    w = check_array(weights, names[0], ndim=1)
+    check_shape(w, (n_components,), names[0])
+    if np.any(w < 0) or abs(w.sum() - 1.0) > 1e-8:
+        raise ValueError(
+            f"{names[0]} must be non-negative and sum to 1, got sum {w.sum():.10g}."
+        )
+    m = check_array(means, names[1], ndim=2)
+    check_shape(m, (n_components, n_features), names[1])
+    c = check_array(covariances, names[2], ndim=3)
+    check_shape(c, (n_components, n_features, n_features), names[2])
+    if not np.allclose(c, np.swapaxes(c, 1, 2), rtol=1e-10, atol=0):
+        raise ValueError(f"{names[2]} must be symmetric.")
+    try:
+        np.linalg.cholesky(c)
+    except np.linalg.LinAlgError:
+        raise ValueError(f"{names[2]} must be positive definite.") from None
+    return w, m, c
