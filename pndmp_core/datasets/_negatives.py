@@ -15,8 +15,8 @@ segment's mean direction of motion (bump-weighted mean velocity, 2-D), times a s
 
 :func:`make_letter_negatives` draws, from ``random_state``, for each negative: the source
 positive (uniform over the demos), the segment centre c ~ U(0.25, 0.75) and the side
-(+1 or -1 with equal odds); the width ``w`` (default 0.3, i.e. 60 of 200 samples) and the
-amplitude ``A = amplitude * size`` (default 0.25 of the letter's size, the largest extent of
+(+1 or -1 with equal odds); the width ``w`` (default 0.25, i.e. 50 of 200 samples) and the
+amplitude ``A = amplitude * size`` (default 0.15 of the letter's size, the largest extent of
 the positives' bounding box) are fixed. The start and goal are never moved (c +- w/2 stays in
 [0.1, 0.9]).
 """
@@ -137,8 +137,8 @@ def deform_segment(demo, center, width, amplitude, *, direction=None):
     return (times.copy(), out), direction
 
 
-def make_letter_negatives(positives, n_negatives=2, *, random_state=0, amplitude=0.25,
-                          width=0.3):
+def make_letter_negatives(positives, n_negatives=2, *, random_state=0, amplitude=0.15,
+                          width=0.25):
     """Generate negatives for a letter from its positives (see the module docstring).
 
     Parameters
@@ -147,9 +147,9 @@ def make_letter_negatives(positives, n_negatives=2, *, random_state=0, amplitude
     n_negatives : int, default=2
         Two per letter, as in the paper.
     random_state : int, Generator or None, default=0
-    amplitude : float, default=0.25
+    amplitude : float, default=0.15
         Amplitude as a fraction of the letter's size (largest bounding-box extent).
-    width : float, default=0.3
+    width : float, default=0.25
         Segment width in normalised time, in (0, 0.8].
 
     Returns
