@@ -68,6 +68,7 @@ def _e_step(X, weights, means, prec_chol):
     top = weighted.max(axis=1)
     with np.errstate(under="ignore"):
         log_prob_norm = top + np.log(np.exp(weighted - top[:, None]).sum(axis=1))
+    # (weighted is the (n, K) view of a (K, n) array: these reductions are contiguous)
     return log_prob_norm, weighted - log_prob_norm[:, None], weighted
 
 
@@ -201,7 +202,9 @@ class _BaseMixture:
         U_data, V_data = self._check_data(X_pos, X_neg)
         std = (Standardizer.fit(U_data) if self.standardize
                else Standardizer.identity(U_data.shape[1]))
-        U, V = std.transform(U_data), std.transform(V_data)
+        # feature-major storage (U.T contiguous): see log_gaussian_density
+        U = np.ascontiguousarray(std.transform(U_data).T).T
+        V = np.ascontiguousarray(std.transform(V_data).T).T
         negative_weight = float(self.negative_weight) if V.shape[0] else 0.0
         rng = check_random_state(self.random_state)
         params0, init_info = self._initial_parameters(U, V, negative_weight, std, rng)

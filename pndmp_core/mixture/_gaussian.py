@@ -95,11 +95,17 @@ def log_gaussian_density(X, means, covariances=None, *, prec_chol=None):
     n_samples, n_features = X.shape
     n_components = means.shape[0]
     log_det_prec = np.log(np.diagonal(prec_chol, axis1=1, axis2=2)).sum(axis=1)
-    out = np.empty((n_samples, n_components))
+    # Feature-major work: (F, F) @ (F, n) products are ~20x faster in OpenBLAS than the
+    # tall-skinny (n, F) @ (F, F) ones for small F (measured 1-3 ms vs 52 ms at n = 2e5, F = 3).
+    # The result is computed as (K, n) and returned as its (n, K) transpose (a view), so that
+    # reductions over components run along contiguous memory.
+    XT = X.T
+    out = np.empty((n_components, n_samples))
     for k in range(n_components):
-        y = X @ prec_chol[k] - means[k] @ prec_chol[k]
-        out[:, k] = np.einsum("ij,ij->i", y, y)
-    return -0.5 * (n_features * _LOG_2PI + out) + log_det_prec
+        y = prec_chol[k].T @ (XT - means[k][:, None])
+        out[k] = np.einsum("ij,ij->j", y, y)
+    out = -0.5 * (n_features * _LOG_2PI + out) + log_det_prec[:, None]
+    return out.T
 
 
 def floor_eigenvalues(covariances, floor):
