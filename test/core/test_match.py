@@ -18,8 +18,8 @@ def test_symmetric_kl_matches_textbook_formula(rng, mixture_factory):
     _, ma, ca = mixture_factory(rng, 3, 3)
     _, mb, cb = mixture_factory(rng, 4, 3)
     got = symmetric_kl(ma, ca, mb, cb)
-    expected = np.array([[_kl(ma[k], ca[k], mb[l], cb[l]) + _kl(mb[l], cb[l], ma[k], ca[k])
-                          for l in range(4)] for k in range(3)])
+    expected = np.array([[_kl(ma[k], ca[k], mb[j], cb[j]) + _kl(mb[j], cb[j], ma[k], ca[k])
+                          for j in range(4)] for k in range(3)])
     assert_allclose(got, expected, rtol=1e-10, atol=1e-12)
 
 
