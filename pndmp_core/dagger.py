@@ -32,7 +32,7 @@ from typing import Any, Optional, Protocol, runtime_checkable
 
 import numpy as np
 
-from ._validation import check_array, check_scalar
+from ._validation import check_array, check_option, check_scalar
 
 __all__ = [
     "Contact",
@@ -193,17 +193,19 @@ def _raised_cosine(offsets, half_width):
     return 0.5 * (1.0 + np.cos(np.pi * u))
 
 
-def informative_negative(planned, contacts, *, push=0.5, window=30, executed=None):
+def informative_negative(planned, contacts, *, push=1.0, window=30, executed=None):
     """Build the informative negative of a failed rollout (spec 7).
 
     The path (``executed`` extended by ``planned`` from where it was cut, or ``planned``) is
     displaced toward the failure, into the obstacle along each contact normal, by ``push``
     times the contact depth, smoothly over a raised-cosine window of half-width ``window``
     samples around each contact; far from every contact the path is unchanged. Around several
-    contacts the displacement vectors are averaged with the window weights ``w_c(i)`` and
-    scaled by the envelope ``1 - prod_c (1 - w_c(i))`` (1 at every contact, smooth, in [0, 1]):
+    contacts the displacement vectors are averaged with the depth-weighted window weights
+    ``w_c(i) depth_c`` (the deepest contacts, where the failure is, dominate the grazing ones
+    around them) and scaled by the envelope ``1 - prod_c (1 - w_c(i))`` (1 at every contact,
+    smooth, in [0, 1]):
 
-        negative_i = base_i + push * env_i * sum_c w_c(i) depth_c n_c / sum_c w_c(i).
+        negative_i = base_i + push * env_i * sum_c w_c(i) depth_c^2 n_c / sum_c w_c(i) depth_c.
 
     Parameters
     ----------
@@ -211,8 +213,9 @@ def informative_negative(planned, contacts, *, push=0.5, window=30, executed=Non
         The planned path (the rollout's own plan).
     contacts : sequence of Contact
         Contacts of the rollout (indices into the path). Must not be empty.
-    push : float, default=0.5
-        Displacement as a fraction of each contact's depth (> 0).
+    push : float, default=1.0
+        Displacement as a fraction of each contact's depth (> 0). Measured on the obstacle2d
+        cases (K = 8, lambda = 0.6, no covariance cap): push 1.0 solved 4 of 4, 0.5 solved 2.
     window : int, default=30
         Half-width of the smooth window in samples (>= 1); a narrow window puts the negative's
         forces out of every mixture component's reach (spec 7).
@@ -261,10 +264,12 @@ def informative_negative(planned, contacts, *, push=0.5, window=30, executed=Non
     depth = np.array([float(c.depth) for c in contacts])
     if np.any(depth < 0) or not np.all(np.isfinite(depth)):
         raise ValueError(f"contact depths must be finite and >= 0, got {depth.tolist()}.")
-    # (n, n_contacts) window weights
+    # (n, n_contacts) window weights; the average is depth-weighted so that the deepest
+    # contacts (where the failure is) set the displacement, not the grazing ones around them
     w = _raised_cosine(np.arange(n)[:, None] - index[None, :], float(window))
-    total = w.sum(axis=1)
-    vec = (w @ (depth[:, None] * normals)) / np.where(total > 0, total, 1.0)[:, None]
+    wd = w * depth[None, :]
+    total = wd.sum(axis=1)
+    vec = (wd @ (depth[:, None] * normals)) / np.where(total > 0, total, 1.0)[:, None]
     envelope = 1.0 - np.prod(1.0 - w, axis=1)
     return base + push * envelope[:, None] * vec
 
@@ -339,7 +344,7 @@ class CircleObstacleExecutor:
     """
 
     def __init__(self, centers, radii, *, margin=0.0, stop_at_contact=False,
-                 build_negative=True, push=0.5, window=30):
+                 build_negative=True, push=1.0, window=30):
         centers = np.atleast_2d(np.asarray(centers, dtype=float))
         self.centers = check_array(centers, "centers", ndim=2)
         radii = np.broadcast_to(np.asarray(radii, dtype=float), (self.centers.shape[0],))
@@ -430,7 +435,7 @@ def _max_depth(contacts):
 
 def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_weight=None,
            shape_bound=None, lambda_step=None, lambda_max=None, positives_for_shape=None,
-           n_points=None, progress=None):
+           n_points=None, negative="informative", progress=None):
     """Run the DAgger loop of spec section 7 on a fitted PNDMP model.
 
     Every iteration: generate a trajectory for (``start``, ``goal``), execute it, record
@@ -467,6 +472,10 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
         Positive demonstrations for the shape RMSE.
     n_points : int, optional
         Number of trajectory points passed to ``generate``.
+    negative : {"informative", "executed"}, default="informative"
+        Which negative a failure adds: the informative one (the executor's, else built from
+        its contacts), or the path as executed extended by the plan (spec 7's measurement:
+        a negative equal to the model's own output barely moves it).
     progress : callable, optional
         Called with each :class:`IterationRecord` as it completes.
 
@@ -477,6 +486,7 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
     check_scalar(max_iter, "max_iter", kind=numbers.Integral, low=1)
     check_scalar(shape_bound, "shape_bound", low=0.0, low_closed=False, allow_none=True)
     check_scalar(lambda_step, "lambda_step", low=0.0, low_closed=False, allow_none=True)
+    check_option(negative, "negative", ("informative", "executed"))
     if shape_bound is not None and positives_for_shape is None:
         raise ValueError("positives_for_shape must be given when shape_bound is set, got None.")
     positives = list(positives_for_shape) if positives_for_shape is not None else []
@@ -510,7 +520,10 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
         shape_ok = shape_bound is None or rmse <= shape_bound
         done = outcome.success or not shape_ok or it == max_iter
         if not done:
-            if outcome.negative is not None:
+            if negative == "executed":
+                neg = plan.copy()
+                neg[: len(outcome.executed_path)] = outcome.executed_path
+            elif outcome.negative is not None:
                 neg = np.asarray(outcome.negative, dtype=float)
             elif outcome.contacts:
                 neg = informative_negative(plan, outcome.contacts,

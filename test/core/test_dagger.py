@@ -186,3 +186,95 @@ def test_outcome_first_contact_is_earliest():
                             Contact(2, [2.0, 0.0], [0, 1], 0.1)])
     np.testing.assert_array_equal(out.first_contact, [2.0, 0.0])
     assert DaggerResult(True, 1, "success", [], None).negatives == []
+
+
+# --------------------------------------------------------------------------- the loop
+
+def _both_sides(n=6, n_points=100):
+    """Positives from (0, 0) to (10, 0) bulging up and down alternately (min-jerk timing)."""
+    x = np.linspace(0.0, 1.0, n_points)
+    u = x ** 3 * (10 - 15 * x + 6 * x ** 2)
+    return [(2.0 * x, np.column_stack([10 * u, (2.0 + 0.1 * i) * (-1) ** i * np.sin(np.pi * u)]))
+            for i in range(n)]
+
+
+def _fitted(model_cls=None, **kw):
+    from pndmp_core.pndmp import PNDMP
+    model_cls = model_cls or PNDMP
+    params = dict(negative_weight=0.6, random_state=0, n_path_steps=1, path_tol=1e-6,
+                  n_points=100) if model_cls is PNDMP else dict(random_state=0, n_points=100)
+    params.update(kw)
+    return model_cls(4, **params).fit(_both_sides())
+
+
+START, GOAL = np.zeros(2), np.array([10.0, 0.0])
+
+
+def test_dagger_stops_at_once_when_the_first_rollout_is_clear():
+    from pndmp_core.dagger import dagger
+    model = _fitted()
+    result = dagger(model, START, GOAL, CircleObstacleExecutor([5.0, 6.0], 1.0),
+                    positives_for_shape=_both_sides())
+    assert (result.success, result.status, result.n_iter) == (True, "success", 1)
+    assert result.negatives == [] and result.model is model
+    rec = result.iterations[0]
+    assert rec.iteration == 1 and rec.success and rec.first_contact is None
+    np.testing.assert_allclose(rec.shape_rmse, shape_rmse(rec.trajectory.position,
+                                                          _both_sides()))
+
+
+@pytest.mark.parametrize("negative", ["informative", "executed"])
+def test_dagger_adds_one_negative_per_failure_and_records_it(negative):
+    from pndmp_core.dagger import dagger
+    model = _fitted()
+    executor = CircleObstacleExecutor([5.0, 0.2], 1.0, margin=0.1)
+    seen = []
+    result = dagger(model, START, GOAL, executor, max_iter=3, negative=negative,
+                    positives_for_shape=_both_sides(), progress=seen.append)
+    assert [r.iteration for r in result.iterations] == list(range(1, result.n_iter + 1))
+    assert seen == result.iterations
+    n_fail = sum(not r.success for r in result.iterations)
+    # a negative is added after every failure but the last iteration's
+    expected = n_fail - (0 if result.success else 1)
+    assert len(result.negatives) == expected == len(model.negative_samples_)
+    assert result.status == ("success" if result.success else "max_iter")
+    first = result.iterations[0]
+    if not first.success:
+        out = first.outcome
+        t, neg = result.negatives[0]
+        np.testing.assert_array_equal(t, first.trajectory.t)
+        if negative == "informative":
+            np.testing.assert_allclose(neg, out.negative)
+        else:
+            np.testing.assert_allclose(neg, first.trajectory.position)
+        np.testing.assert_allclose(first.min_clearance, out.min_clearance)
+        np.testing.assert_array_equal(first.first_contact, out.contacts[0].point)
+
+
+def test_dagger_shape_guard_ends_with_failed_shape():
+    from pndmp_core.dagger import dagger
+    result = dagger(_fitted(), START, GOAL, CircleObstacleExecutor([5.0, 6.0], 1.0),
+                    shape_bound=1e-6, positives_for_shape=_both_sides())
+    assert (result.success, result.status, result.n_iter) == (False, "failed_shape", 1)
+
+
+def test_dagger_runs_with_the_tlfsd_baseline():
+    from pndmp_core.dagger import dagger
+    from pndmp_core.tlfsd import TLFSD
+    model = _fitted(TLFSD)
+    result = dagger(model, START, GOAL, CircleObstacleExecutor([5.0, 0.2], 1.0, margin=0.1),
+                    max_iter=2)
+    assert len(model.negatives_) == len(result.negatives)
+    assert np.isnan(result.iterations[0].shape_rmse)
+
+
+def test_dagger_errors():
+    from pndmp_core.dagger import dagger
+    with pytest.raises(ValueError, match=re.escape(
+            "positives_for_shape must be given when shape_bound is set, got None.")):
+        dagger(None, START, GOAL, None, shape_bound=1.0)
+    with pytest.raises(ValueError, match=re.escape(
+            "negative must be one of 'informative', 'executed', got 'plan'.")):
+        dagger(None, START, GOAL, None, negative="plan")
+    with pytest.raises(ValueError, match=re.escape("max_iter must be in [1, inf), got 0.")):
+        dagger(None, START, GOAL, None, max_iter=0)
