@@ -43,7 +43,6 @@ setup(
     maintainer_email="pndmp-dev@example.com",
     description="Positive-and-negative-demonstration DMP (PNDMP) for ROS 2 Jazzy.",
     license="Apache-2.0",
-    tests_require=["pytest"],
     entry_points={
         "console_scripts": [
             "pndmp = pndmp_core.cli:main",

@@ -1,6 +1,24 @@
 """pndmp_core: positive-and-negative-demonstration DMP, without ROS.
 
 Notation (spec ../shared/docs/pndmp-spec.md): x = t / T normalised time, s = exp(-alpha_s x)
-the phase, y position, g goal, f forcing term, lambda the negative weight.
+the phase, y position, y0 start, g goal, f forcing term, lambda the negative weight
+(``negative_weight``), rho the mass floor, kappa the trust region.
+
+Public API::
+
+    PNDMP              the estimator: fit(positives, negatives), generate(start, goal, ...)
+    Trajectory         what generate returns
+    PNGaussianMixture  the mixture trained by PNEM (EM at negative_weight = 0)
+    gmr_predict        Gaussian mixture regression
+    LambdaPath         mixture parameters along the negative-weight grid
 """
 __version__ = "0.1.0"
+
+from .extrapolation import LambdaPath  # noqa: E402
+from .gmr import gmr_predict  # noqa: E402
+from .mixture import PNGaussianMixture  # noqa: E402
+from .pndmp import PNDMP  # noqa: E402
+from .trajectory import Trajectory  # noqa: E402
+
+__all__ = ["PNDMP", "Trajectory", "PNGaussianMixture", "gmr_predict", "LambdaPath",
+           "__version__"]

@@ -1,0 +1,475 @@
+"""The PNDMP estimator: a DMP whose forcing term is a mixture trained by PNEM.
+
+Pipeline (spec sections 1-6):
+
+1. every demonstration is resampled to ``n_points`` uniform times and turned into force
+   samples ``[s_m, target_m]`` by :func:`pndmp_core.dmp.extract_forcing` with its own start,
+   goal and duration (negatives too);
+2. the mixture is trained along a lambda path: plain EM on the positives at lambda = 0, then
+   PNEM at each grid value up to ``negative_weight``, each warm-started from the previous one
+   (:func:`pndmp_core.extrapolation.fit_lambda_path`);
+3. :meth:`PNDMP.generate` retrieves the forcing term by GMR at every step of the time grid
+   and integrates the transformation system with the first-order-hold recurrence.
+
+The regression target is the *applied* forcing term ``s f`` (``force_target="applied"``, the
+default) rather than ``f`` itself: dividing by ``s`` amplifies the late samples by up to
+``1/s_end`` (spec section 1's trap), and the standardised mixture is then dominated by that
+tail. The covariance of ``f`` itself is recovered as ``Cov[s f | s] / s^2``.
+``force_target="raw"`` models ``f`` as the spec writes it, for comparison.
+
+References
+----------
+Positive and negative demonstrations-based dynamic motion primitive, Int. J. Advanced Robotic
+Systems, 2023, doi:10.1177/17298806231152997.
+"""
+from __future__ import annotations
+
+import logging
+import numbers
+
+import numpy as np
+from scipy.interpolate import make_interp_spline
+
+from ._validation import (
+    NotFittedError,
+    check_array,
+    check_is_fitted,
+    check_option,
+    check_scalar,
+)
+from .dmp import (DMPSettings, amplitude_factors, extract_forcing, phase, rollout,
+                  scaled_dimensions, time_grid)
+from .extrapolation import fit_lambda_path
+from .gmr import gmr_condition
+from .trajectory import Trajectory
+
+__all__ = ["PNDMP"]
+
+logger = logging.getLogger(__name__)
+
+_FORCE_TARGETS = ("applied", "raw")
+_INTEGRATORS = ("foh", "euler")
+
+
+def _as_demonstration(demo, name, dt):
+    """Return ``(times (M,), positions (M, D))`` from an array or a ``(times, positions)`` pair."""
+    if isinstance(demo, tuple) and len(demo) == 2:
+        times = check_array(demo[0], f"{name} times", ndim=1, min_rows=2)
+        positions = check_array(demo[1], f"{name} positions", ndim=2, min_rows=2)
+        if len(times) != len(positions):
+            raise ValueError(
+                f"{name} times must have one entry per position, got {len(times)} times for "
+                f"{len(positions)} positions."
+            )
+        if np.any(np.diff(times) <= 0):
+            raise ValueError(f"{name} times must increase strictly, got a non-increasing step.")
+    else:
+        positions = check_array(demo, name, ndim=2, min_rows=2)
+        step = 1.0 / (len(positions) - 1) if dt is None else dt
+        times = np.arange(len(positions)) * step
+    return times - times[0], positions
+
+
+def _resample(times, positions, n_points):
+    """Resample a demonstration to ``n_points`` uniform times with a cubic spline."""
+    uniform = np.linspace(0.0, times[-1], n_points)
+    if len(times) == n_points and np.allclose(np.diff(times), times[-1] / (n_points - 1)):
+        return uniform, positions.copy()
+    k = min(3, len(times) - 1)
+    return uniform, make_interp_spline(times, positions, k=k, axis=0)(uniform)
+
+
+class PNDMP:
+    """Positive-and-negative-demonstration DMP (scikit-learn style estimator).
+
+    Parameters
+    ----------
+    n_components : int, default=6
+        Number of Gaussian components of the forcing-term mixture.
+    negative_weight : float, default=0.0
+        lambda: weight of all negatives relative to all positives, in [0, 1) for training.
+        Also the default of :meth:`generate`; other values are reached through the lambda
+        path (interpolation, or extrapolation up to ``max_negative_weight``).
+    n_points : int, default=200
+        Samples per demonstration after resampling, and default steps of :meth:`generate`.
+    stiffness, damping, s_end, amplitude_scaling, scaling_threshold, differentiator
+        DMP settings, see :class:`pndmp_core.dmp.DMPSettings` (damping None = 2 sqrt(K)).
+    force_target : {"applied", "raw"}, default="applied"
+        Regression target: the applied forcing term ``s f`` or ``f`` itself.
+    mass_floor, covariance_cap, trust_region, negative_weighting, reg, tol, max_iter, init
+        PNEM settings, see :class:`pndmp_core.mixture.PNGaussianMixture`.
+    n_path_steps : int, default=4
+        Number of PNEM fits on the lambda path after lambda = 0 (grid
+        ``linspace(0, lambda_top, n_path_steps + 1)``).
+    path_tol : float, default=1e-8
+        Convergence tolerance of the fits on the path (tighter than ``tol``: the
+        extrapolation slope amplifies convergence error).
+    path_top : float or None, default=None
+        lambda_top, the top of the trained path; None means ``negative_weight`` when it is
+        positive, otherwise 0.5 when negatives are given (so that the request-time dial has a
+        path to interpolate along), otherwise 0 (no negatives: a single EM fit).
+    max_negative_weight : float, default=2.0
+        Largest lambda that :meth:`generate` accepts (linear extrapolation beyond lambda_top).
+    integrator : {"foh", "euler"}, default="foh"
+        First-order-hold recurrence (second order) or semi-implicit Euler (reference).
+    settle : bool or float, default=True
+        Because ``s_end f`` is not 0, ``y(x = 1)`` is not exactly the goal (letters, K = 100:
+        a few percent of the extent). With ``settle`` the rollout continues past ``x = 1``
+        (same step, forcing decaying with the phase) until position error, velocity and
+        forcing are below 1e-3 of the extent (or the given tolerance in position units), so
+        the trajectory is longer than ``duration`` by the settling time; False stops at
+        ``x = 1`` exactly. See :func:`pndmp_core.dmp.rollout`.
+    random_state : int, Generator or None, default=None
+        Seed of the k-means++ initialisation.
+
+    Attributes
+    ----------
+    n_dims_ : int
+        Number of position dimensions D.
+    duration_ : float
+        Mean duration of the positive demonstrations, seconds (default of ``generate``).
+    path_ : LambdaPath
+        Mixture parameters along the lambda grid (standardised frame of the positives).
+    mixture_ : PNGaussianMixture
+        The fit at lambda_top (the last grid point), with ``n_iter_``, ``converged_``, ...
+    fits_ : list of PNGaussianMixture
+        Every fit on the path, lambda = 0 first.
+    positive_samples_, negative_samples_ : list of ndarray of shape (n_points, 1 + D)
+        The force samples ``[s, target]`` of each demonstration (kept for ``partial_fit``).
+    positive_paths_ : list of ndarray of shape (n_points, D)
+        The resampled positive demonstrations (for shape checks).
+
+    References
+    ----------
+    Positive and negative demonstrations-based dynamic motion primitive, Int. J. Advanced
+    Robotic Systems, 2023, doi:10.1177/17298806231152997.
+    """
+
+    def __init__(self, n_components=6, *, negative_weight=0.0, n_points=200, stiffness=100.0,
+                 damping=None, s_end=0.01, amplitude_scaling=False, scaling_threshold=None,
+                 differentiator="savgol", force_target="applied", mass_floor=0.5,
+                 covariance_cap=0.25, trust_region=3.0, negative_weighting="posterior",
+                 reg=1e-6, tol=1e-6, max_iter=200, init="pnkmeans", n_path_steps=4,
+                 path_tol=1e-8, path_top=None, max_negative_weight=2.0, integrator="foh",
+                 settle=True, random_state=None):
+        self.n_components = n_components
+        self.negative_weight = negative_weight
+        self.n_points = n_points
+        self.stiffness = stiffness
+        self.damping = damping
+        self.s_end = s_end
+        self.amplitude_scaling = amplitude_scaling
+        self.scaling_threshold = scaling_threshold
+        self.differentiator = differentiator
+        self.force_target = force_target
+        self.mass_floor = mass_floor
+        self.covariance_cap = covariance_cap
+        self.trust_region = trust_region
+        self.negative_weighting = negative_weighting
+        self.reg = reg
+        self.tol = tol
+        self.max_iter = max_iter
+        self.init = init
+        self.n_path_steps = n_path_steps
+        self.path_tol = path_tol
+        self.path_top = path_top
+        self.max_negative_weight = max_negative_weight
+        self.integrator = integrator
+        self.settle = settle
+        self.random_state = random_state
+
+    # ------------------------------------------------------------------ parameters
+    _PARAM_NAMES = (
+        "n_components", "negative_weight", "n_points", "stiffness", "damping", "s_end",
+        "amplitude_scaling", "scaling_threshold", "differentiator", "force_target",
+        "mass_floor", "covariance_cap", "trust_region", "negative_weighting", "reg", "tol",
+        "max_iter", "init", "n_path_steps", "path_tol", "path_top", "max_negative_weight",
+        "integrator", "settle", "random_state",
+    )
+
+    def get_params(self):
+        """Hyperparameters as a dict (``random_state`` only if it is None or an int)."""
+        params = {name: getattr(self, name) for name in self._PARAM_NAMES}
+        if not (params["random_state"] is None or isinstance(params["random_state"], int)):
+            params["random_state"] = None
+        return params
+
+    def set_params(self, **params):
+        """Set hyperparameters by name; unknown names raise ValueError."""
+        for name, value in params.items():
+            if name not in self._PARAM_NAMES:
+                raise ValueError(
+                    f"{name!r} is not a parameter of PNDMP; valid parameters are "
+                    f"{', '.join(self._PARAM_NAMES)}."
+                )
+            setattr(self, name, value)
+        return self
+
+    def _validate_params(self):
+        check_scalar(self.n_components, "n_components", kind=numbers.Integral, low=1)
+        check_scalar(self.negative_weight, "negative_weight", low=0.0, high=1.0,
+                     high_closed=False)
+        check_scalar(self.n_points, "n_points", kind=numbers.Integral, low=3)
+        check_option(self.force_target, "force_target", _FORCE_TARGETS)
+        check_option(self.integrator, "integrator", _INTEGRATORS)
+        check_scalar(self.n_path_steps, "n_path_steps", kind=numbers.Integral, low=1)
+        check_scalar(self.path_tol, "path_tol", low=0.0, low_closed=False)
+        check_scalar(self.path_top, "path_top", low=0.0, high=1.0, high_closed=False,
+                     allow_none=True)
+        check_scalar(self.max_negative_weight, "max_negative_weight", low=0.0)
+
+    def _settings(self):
+        kwargs = dict(stiffness=self.stiffness, damping=self.damping, s_end=self.s_end,
+                      amplitude_scaling=self.amplitude_scaling,
+                      differentiator=self.differentiator)
+        if self.scaling_threshold is not None:
+            kwargs["scaling_threshold"] = self.scaling_threshold
+        return DMPSettings(**kwargs)
+
+    def _mixture_kwargs(self):
+        return dict(mass_floor=self.mass_floor, covariance_cap=self.covariance_cap,
+                    trust_region=self.trust_region, negative_weighting=self.negative_weighting,
+                    reg=self.reg, tol=self.tol, max_iter=self.max_iter, init=self.init,
+                    random_state=self.random_state)
+
+    # ------------------------------------------------------------------ fitting
+    def _demonstrations(self, demos, name, dt, n_dims):
+        """Validate and resample demonstrations: list of (times, positions), n_dims."""
+        out = []
+        for i, demo in enumerate(demos):
+            times, positions = _as_demonstration(demo, f"{name}[{i}]", dt)
+            if n_dims is not None and positions.shape[1] != n_dims:
+                raise ValueError(
+                    f"{name}[{i}] must have {n_dims} dimensions like the first positive "
+                    f"demonstration, got {positions.shape[1]}."
+                )
+            n_dims = positions.shape[1]
+            out.append(_resample(times, positions, self.n_points))
+        return out, n_dims
+
+    def _force_samples(self, demos):
+        """Force samples ``[s, target]`` of shape (n_points, 1 + D) per demonstration."""
+        samples = []
+        for times, positions in demos:
+            forcing = extract_forcing(times, positions, self.settings_,
+                                      scaled=self.scaled_dims_)
+            target = forcing.applied if self.force_target == "applied" else forcing.force
+            samples.append(np.column_stack([forcing.phase, target]))
+        return samples
+
+    def _path_grid(self, has_negatives):
+        if not has_negatives:
+            return np.zeros(1)
+        top = self.path_top
+        if top is None:
+            top = self.negative_weight if self.negative_weight > 0 else 0.5
+        if top == 0:
+            return np.zeros(1)
+        return np.linspace(0.0, top, self.n_path_steps + 1)
+
+    def fit(self, positives, negatives=(), *, dt=None):
+        """Learn the forcing term from positive and negative demonstrations.
+
+        Parameters
+        ----------
+        positives : sequence of demonstrations
+            Each an array of shape (n_samples, n_dims), sampled uniformly (step ``dt``), or a
+            tuple ``(times (n_samples,), positions (n_samples, n_dims))`` with times in
+            seconds. Resampled to ``n_points`` uniform times.
+        negatives : sequence of demonstrations, default=()
+            Failed executions, same form and dimension.
+        dt : float or None, default=None
+            Sampling step in seconds of demonstrations given without times; None means each
+            such demonstration lasts 1 s.
+
+        Returns
+        -------
+        self
+        """
+        self._validate_params()
+        positives = list(positives)
+        negatives = list(negatives)
+        if len(positives) == 0:
+            raise ValueError("positives must contain at least one demonstration, got 0.")
+        if dt is not None:
+            check_scalar(dt, "dt", low=0.0, low_closed=False)
+        settings = self._settings()
+        pos, n_dims = self._demonstrations(positives, "positives", dt, None)
+        neg, _ = self._demonstrations(negatives, "negatives", dt, n_dims)
+        # amplitude scaling: one mask for the model, the dimensions that every positive
+        # demonstration moves by more than scaling_threshold times its extent
+        scaled = np.ones(n_dims, dtype=bool)
+        for _, y in pos:
+            extent = float(np.max(np.ptp(y, axis=0)))
+            scaled &= scaled_dimensions(y[0], y[-1], extent, settings)
+        self.settings_ = settings
+        self.scaled_dims_ = scaled
+        self.n_dims_ = n_dims
+        self.duration_ = float(np.mean([t[-1] for t, _ in pos]))
+        self.positive_samples_ = self._force_samples(pos)
+        self.negative_samples_ = self._force_samples(neg)
+        self.positive_paths_ = [y for _, y in pos]
+        self._fit_path(reference=None)
+        return self
+
+    def partial_fit(self, positives=(), negatives=(), *, dt=None):
+        """Add demonstrations and refit, warm-started from the current model.
+
+        The lambda = 0 fit depends only on the positives: it is kept when no positive is added
+        and warm-started from its current parameters otherwise; the PNEM fits along the path
+        are then redone by continuation from it with all negatives.
+        """
+        check_is_fitted(self, "path_")
+        positives = list(positives)
+        negatives = list(negatives)
+        pos_demos, _ = self._demonstrations(positives, "positives", dt, self.n_dims_)
+        neg_demos, _ = self._demonstrations(negatives, "negatives", dt, self.n_dims_)
+        pos = self._force_samples(pos_demos)
+        self.positive_samples_ = self.positive_samples_ + pos
+        self.negative_samples_ = self.negative_samples_ + self._force_samples(neg_demos)
+        self.positive_paths_ = self.positive_paths_ + [y for _, y in pos_demos]
+        lambda0 = self.path_.at(0.0)
+        self._fit_path(reference=None if pos else lambda0, warm=lambda0 if pos else None)
+        return self
+
+    def _fit_path(self, reference, warm=None):
+        U = np.vstack(self.positive_samples_)
+        V = np.vstack(self.negative_samples_) if self.negative_samples_ else None
+        grid = self._path_grid(V is not None)
+        self.path_, self.fits_ = fit_lambda_path(
+            U, V, grid, n_components=self.n_components, mixture_kwargs=self._mixture_kwargs(),
+            path_tol=self.path_tol, max_negative_weight=self.max_negative_weight,
+            lambda0=reference, lambda0_warm=warm,
+        )
+        self.mixture_ = self.fits_[-1]
+        self._conditioners = {}
+        if self.path_.permutations:
+            logger.info("lambda path: components re-matched at %d grid steps",
+                        len(self.path_.permutations))
+
+    # ------------------------------------------------------------------ generation
+    def _conditioner(self, negative_weight):
+        cond = self._conditioners.get(negative_weight)
+        if cond is None:
+            params = self.path_.at(negative_weight)
+            D = self.n_dims_
+            cond = gmr_condition(params.weights, params.means, params.covariances,
+                                 [0], list(range(1, D + 1)))
+            if len(self._conditioners) > 32:
+                self._conditioners.clear()
+            self._conditioners[negative_weight] = cond
+        return cond
+
+    def generate(self, start, goal, duration=None, n_points=None, negative_weight=None,
+                 settle=None):
+        """Generate a trajectory from ``start`` to ``goal``.
+
+        Parameters
+        ----------
+        start, goal : array-like of shape (n_dims,)
+            Start and goal positions.
+        duration : float or None, default=None
+            Duration in seconds; None means ``duration_`` (mean of the positives).
+        n_points : int or None, default=None
+            Number of time steps; None means ``n_points``.
+        negative_weight : float or None, default=None
+            lambda* at request time, in [0, max_negative_weight]; None means
+            ``negative_weight``. Values off the trained grid go through the lambda path
+            (log-Euclidean interpolation, linear extrapolation beyond its top).
+        settle : bool, float or None, default=None
+            Overrides the ``settle`` hyperparameter for this call.
+
+        Returns
+        -------
+        Trajectory
+        """
+        if not hasattr(self, "path_"):
+            raise NotFittedError(
+                "This PNDMP instance is not fitted yet; call 'fit' before using 'generate'."
+            )
+        D = self.n_dims_
+        start = check_array(start, "start", ndim=1)
+        goal = check_array(goal, "goal", ndim=1)
+        if start.shape != (D,):
+            raise ValueError(f"start must have shape ({D},), got {start.shape}.")
+        if goal.shape != (D,):
+            raise ValueError(f"goal must have shape ({D},), got {goal.shape}.")
+        T = self.duration_ if duration is None else check_scalar(
+            duration, "duration", low=0.0, low_closed=False)
+        n = self.n_points if n_points is None else check_scalar(
+            n_points, "n_points", kind=numbers.Integral, low=2)
+        lam = self.negative_weight if negative_weight is None else negative_weight
+        lam = float(check_scalar(lam, "negative_weight", low=0.0))
+        settings = self.settings_
+        t = time_grid(T, n_points=int(n))
+        s = phase(t / T, settings.alpha_s)
+        mean, cov = self._conditioner(lam).predict(s[:, None])
+        if self.force_target == "applied":
+            applied = mean
+            force_cov = cov / np.square(s)[:, None, None]
+        else:
+            applied = s[:, None] * mean
+            force_cov = cov
+        if np.any(self.scaled_dims_):
+            amplitude = amplitude_factors(start, goal, self.scaled_dims_)
+            applied = applied * amplitude
+            force_cov = force_cov * np.outer(amplitude, amplitude)
+        settle = self.settle if settle is None else settle
+        result = rollout(start, goal, t, applied, settings, method=self.integrator,
+                         settle=settle)
+        n_extra = len(result.t) - len(t)
+        if n_extra:
+            # past x = 1 the forcing f stays at its last value (see rollout): so does its
+            # covariance
+            force_cov = np.concatenate([force_cov, np.repeat(force_cov[-1:], n_extra, 0)])
+        return Trajectory(
+            t=result.t, position=result.position, velocity=result.velocity,
+            acceleration=result.acceleration, force_covariance=force_cov,
+            start=start, goal=goal, negative_weight=lam, end_index=int(result.end_index),
+        )
+
+    # ------------------------------------------------------------------ model files
+    def to_dict(self):
+        """The fitted model as a JSON-able dict (see :mod:`pndmp_core.model_io`)."""
+        from .model_io import model_to_dict
+
+        return model_to_dict(self)
+
+    @classmethod
+    def from_dict(cls, d):
+        """Rebuild a fitted model from :meth:`to_dict` output."""
+        from .model_io import model_from_dict
+
+        return model_from_dict(cls, d)
+
+    def save(self, path):
+        """Write the model file (versioned JSON, atomic write)."""
+        from .model_io import save_model
+
+        save_model(self, path)
+
+    @classmethod
+    def load(cls, path):
+        """Read a model file written by :meth:`save`."""
+        from .model_io import load_model
+
+        return load_model(cls, path)
+
+    def _restore(self, settings, scaled_dims, n_dims, duration, path, positive_samples,
+                 negative_samples, positive_paths):
+        """Set learned state (used by model_io)."""
+        self.settings_ = settings
+        self.scaled_dims_ = np.asarray(scaled_dims, dtype=bool)
+        self.n_dims_ = n_dims
+        self.duration_ = duration
+        self.path_ = path
+        self.positive_samples_ = positive_samples
+        self.negative_samples_ = negative_samples
+        self.positive_paths_ = positive_paths
+        self.fits_ = []
+        self.mixture_ = None
+        self._conditioners = {}
+        return self
+
+    def __repr__(self):
+        return f"PNDMP(n_components={self.n_components}, negative_weight={self.negative_weight})"
