@@ -50,6 +50,9 @@ CREATE TABLE IF NOT EXISTS demonstrations (
     times        BLOB,
     derived_from INTEGER REFERENCES demonstrations(id),
     contacts     TEXT    NOT NULL DEFAULT '[]',
+    plan_n       INTEGER,
+    plan_points  BLOB,
+    plan_times   BLOB,
     note         TEXT    NOT NULL DEFAULT ''
 );
 CREATE INDEX IF NOT EXISTS demonstrations_source ON demonstrations (source, id);
@@ -91,6 +94,9 @@ class Demonstration:
         Contacts of a rollout, each ``{"index", "point", "normal", "depth"}``.
     labelled_at : float or None
         When the label was set, seconds since the Unix epoch.
+    plan : ndarray of shape (n_plan, n_dims) or None
+        For a rollout: the path it was asked to execute (to extend one cut short).
+    plan_times : ndarray of shape (n_plan,) or None
     note : str
     """
 
@@ -105,6 +111,8 @@ class Demonstration:
     derived_from: Optional[int] = None
     contacts: list = field(default_factory=list)
     labelled_at: Optional[float] = None
+    plan: Optional[np.ndarray] = None
+    plan_times: Optional[np.ndarray] = None
     note: str = ""
 
     def as_training_demo(self):
@@ -120,7 +128,10 @@ class Demonstration:
             "labelled_at": self.labelled_at, "frame_id": self.frame_id, "stamp": self.stamp,
             "points": self.points.tolist(),
             "times": None if self.times is None else self.times.tolist(),
-            "derived_from": self.derived_from, "contacts": self.contacts, "note": self.note,
+            "derived_from": self.derived_from, "contacts": self.contacts,
+            "plan": None if self.plan is None else self.plan.tolist(),
+            "plan_times": None if self.plan_times is None else self.plan_times.tolist(),
+            "note": self.note,
         }
 
 
@@ -272,18 +283,21 @@ class DemoStore:
         return False
 
     _COLUMNS = ("id, points, n_points, n_dims, times, frame_id, source, label, arrived, stamp, "
-                "derived_from, contacts, labelled_at, note")
+                "derived_from, contacts, labelled_at, plan_n, plan_points, plan_times, note")
 
     @staticmethod
     def _row(row):
         (id_, points, n, d, times, frame_id, source, label, arrived, stamp, derived_from,
-         contacts, labelled_at, note) = row
+         contacts, labelled_at, plan_n, plan_points, plan_times, note) = row
         pts = np.frombuffer(points, dtype="<f8").reshape(n, d).copy()
         tms = None if times is None else np.frombuffer(times, dtype="<f8").copy()
+        plan = None if plan_points is None else (
+            np.frombuffer(plan_points, dtype="<f8").reshape(plan_n, d).copy())
+        ptimes = None if plan_times is None else np.frombuffer(plan_times, dtype="<f8").copy()
         return Demonstration(id=id_, points=pts, times=tms, frame_id=frame_id, source=source,
                              label=label, arrived=arrived, stamp=stamp,
                              derived_from=derived_from, contacts=json.loads(contacts),
-                             labelled_at=labelled_at, note=note)
+                             labelled_at=labelled_at, plan=plan, plan_times=ptimes, note=note)
 
     def _select(self, where="", params=(), order="id", limit=None):
         sql = f"SELECT {self._COLUMNS} FROM demonstrations"
@@ -298,7 +312,8 @@ class DemoStore:
 
     # ------------------------------------------------------------------ writes
     def add(self, points, times=None, *, frame_id, source="operator", label=None, stamp=None,
-            derived_from=None, contacts=(), arrived=None, note="", labelled_at=None):
+            derived_from=None, contacts=(), arrived=None, note="", labelled_at=None, plan=None,
+            plan_times=None):
         """Store one demonstration and return its id once it is committed.
 
         Parameters
@@ -317,6 +332,9 @@ class DemoStore:
         contacts : sequence of Contact or dict
         arrived : float or None
             Arrival time (Unix seconds); None means now.
+        plan : array-like of shape (n_plan, n_dims), optional
+            For a rollout, the path it was asked to execute.
+        plan_times : array-like of shape (n_plan,), optional
 
         Returns
         -------
@@ -324,6 +342,11 @@ class DemoStore:
         """
         pts = _as_points(points)
         tms = _as_times(times, len(pts))
+        pln = None if plan is None else _as_points(plan)
+        if pln is not None and pln.shape[1] != pts.shape[1]:
+            raise ValueError(f"plan must have {pts.shape[1]} columns like points, got "
+                             f"{pln.shape[1]}.")
+        ptms = None if pln is None else _as_times(plan_times, len(pln))
         _check_source(source)
         _check_label(label)
         arrived = time.time() if arrived is None else float(arrived)
@@ -332,13 +355,17 @@ class DemoStore:
         with self._transaction() as cur:
             cur.execute(
                 "INSERT INTO demonstrations (arrived, source, label, labelled_at, frame_id, "
-                "stamp, n_points, n_dims, points, times, derived_from, contacts, note) "
-                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                "stamp, n_points, n_dims, points, times, derived_from, contacts, plan_n, "
+                "plan_points, plan_times, note) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                 (arrived, source, label, labelled_at, str(frame_id),
                  None if stamp is None else float(stamp), pts.shape[0], pts.shape[1],
                  pts.astype("<f8").tobytes(),
                  None if tms is None else tms.astype("<f8").tobytes(),
-                 derived_from, _contacts_json(contacts), str(note)),
+                 derived_from, _contacts_json(contacts),
+                 None if pln is None else pln.shape[0],
+                 None if pln is None else pln.astype("<f8").tobytes(),
+                 None if ptms is None else ptms.astype("<f8").tobytes(), str(note)),
             )
             new_id = cur.lastrowid
         logger.debug("stored demonstration %d (%s, %d x %d)", new_id, source, *pts.shape)
@@ -494,7 +521,8 @@ class DemoStore:
                     source=d.get("source", "operator"), label=d.get("label"),
                     stamp=d.get("stamp"), derived_from=id_map.get(derived),
                     contacts=d.get("contacts", ()), arrived=d.get("arrived"),
-                    note=d.get("note", ""), labelled_at=d.get("labelled_at"))
+                    note=d.get("note", ""), labelled_at=d.get("labelled_at"),
+                    plan=d.get("plan"), plan_times=d.get("plan_times"))
             except (KeyError, TypeError, ValueError, json.JSONDecodeError) as exc:
                 raise ValueError(f"import line {lineno} must be a demonstration, got an "
                                  f"error: {exc}") from None

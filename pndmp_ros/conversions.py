@@ -296,8 +296,9 @@ def pose_stamped_to_arrays(msg):
             str(msg.header.frame_id), header_to_seconds(msg.header))
 
 
-def arrays_to_path(factory, times, positions, *, frame_id, stamp, orientations=None):
-    """Arrays -> ``nav_msgs/Path`` whose pose stamps are ``stamp + times``.
+def arrays_to_path(factory, times, positions, *, frame_id, stamp, orientations=None,
+                   pose_base=None):
+    """Arrays -> ``nav_msgs/Path`` whose pose stamps are ``pose_base + times``.
 
     Parameters
     ----------
@@ -310,6 +311,8 @@ def arrays_to_path(factory, times, positions, *, frame_id, stamp, orientations=N
         Seconds; the Path header's stamp.
     orientations : array-like of shape (4,) or (n_poses, 4), optional
         Quaternions (x, y, z, w); identity by default.
+    pose_base : float, optional
+        Seconds to which ``times`` are added for the pose stamps; ``stamp`` by default.
     """
     times = np.asarray(times, dtype=float).reshape(-1)
     positions = np.asarray(positions, dtype=float)
@@ -319,8 +322,9 @@ def arrays_to_path(factory, times, positions, *, frame_id, stamp, orientations=N
     if orientations is None:
         orientations = np.array([0.0, 0.0, 0.0, 1.0])
     orientations = np.broadcast_to(np.asarray(orientations, dtype=float), (n, 4))
+    base = stamp if pose_base is None else pose_base
     poses = [pose_stamped(factory, positions[i], orientations[i], frame_id=frame_id,
-                          stamp=stamp + times[i]) for i in range(n)]
+                          stamp=base + times[i]) for i in range(n)]
     return factory.make("nav_msgs/msg/Path", header=make_header(factory, stamp, frame_id),
                         poses=poses)
 

@@ -43,9 +43,12 @@ def test_add_and_get_round_trip_every_field(store):
     contacts = [Contact(index=4, point=np.array([0.1, 0.2, 0.3]),
                         normal=np.array([0.0, 0.0, -1.0]), depth=0.004)]
     t0 = time.time()
+    plan = rng.normal(size=(20, 3))
     i = store.add(points, times, frame_id="world", source="rollout", stamp=12.5,
-                  contacts=contacts, note="x")
+                  contacts=contacts, note="x", plan=plan, plan_times=np.arange(20.0))
     d = store.get(i)
+    np.testing.assert_array_equal(d.plan, plan)
+    np.testing.assert_array_equal(d.plan_times, np.arange(20.0))
     np.testing.assert_array_equal(d.points, points)
     np.testing.assert_array_equal(d.times, times)
     assert (d.frame_id, d.source, d.label, d.stamp, d.note) == ("world", "rollout", None,
@@ -140,6 +143,8 @@ def test_model_records(store):
      "times must contain only finite values, got NaN or inf."),
     (dict(points=np.zeros((2, 2)), source="robot"),
      "source must be one of 'operator', 'rollout', got 'robot'."),
+    (dict(points=np.zeros((2, 2)), plan=np.zeros((3, 3)), plan_times=np.zeros(3)),
+     "plan must have 2 columns like points, got 3."),
     (dict(points=np.zeros((2, 2)), label="good"),
      "label must be one of 'positive', 'negative' or None, got 'good'."),
 ])
@@ -159,7 +164,7 @@ def test_missing_ids_raise_keyerror(store):
 
 def test_export_import_round_trip_remaps_derived(tmp_path, store):
     r = store.add(np.arange(6.0).reshape(3, 2), [0.0, 0.5, 1.0], frame_id="w",
-                  source="rollout", stamp=3.0)
+                  source="rollout", stamp=3.0, plan=np.ones((4, 2)), plan_times=np.arange(4.0))
     store.add(np.ones((3, 2)), frame_id="w", source="rollout", label="negative",
               derived_from=r)
     store.add(np.zeros((2, 2)), frame_id="w", label="positive")
@@ -172,6 +177,7 @@ def test_export_import_round_trip_remaps_derived(tmp_path, store):
     a, b, c = (other.get(i) for i in new_ids)
     np.testing.assert_array_equal(a.points, store.get(r).points)
     np.testing.assert_array_equal(a.times, [0.0, 0.5, 1.0])
+    np.testing.assert_array_equal(a.plan, np.ones((4, 2)))
     assert b.derived_from == a.id
     assert (c.label, c.source) == ("positive", "operator")
     other.close()

@@ -1,0 +1,418 @@
+"""The demonstration collector's behaviour: store, label, mark rollouts, retrain.
+
+- Every demonstration, rollout and label goes into the :class:`pndmp_core.store.DemoStore`
+  (committed) before the callback returns or the service answers.
+- ``label_demonstration`` labels the most recent unlabelled operator demonstration.
+- ``mark_negative`` labels the most recent rollout negative. When no unmarked rollout is
+  there yet (the mark can overtake its rollout on another topic), the next rollout arriving
+  within ``mark_timeout`` seconds is marked.
+- At training time a negative rollout becomes the informative negative of spec section 7
+  (:func:`pndmp_core.dagger.informative_negative`): the rollout, extended by its plan when it
+  was cut short, displaced into the obstacle along its contact normals; a rollout without
+  contacts is used as executed.
+- Retraining runs on a worker thread owned by this class (never on the thread that serves
+  the other callbacks); concurrent requests share one run. It warm-starts from the last model
+  with the demonstrations that model has not seen (:meth:`PNDMP.partial_fit`), saves the
+  model atomically (write, fsync, rename) and publishes it.
+"""
+from __future__ import annotations
+
+import concurrent.futures
+import json
+import logging
+import os
+import threading
+import time
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from pndmp_core.dagger import Contact, informative_negative
+from pndmp_core.model_io import atomic_write_text
+from pndmp_core.pndmp import PNDMP
+
+from .. import conversions as cv
+from .validation import BadInput, check_path
+
+__all__ = ["DemoCollectorCore", "Reply"]
+
+_log = logging.getLogger(__name__)
+
+
+@dataclass
+class Reply:
+    """Outcome of one request: ``ok``, a message for the caller, and an id if one was made."""
+
+    ok: bool
+    message: str
+    id: Optional[int] = None
+
+
+class DemoCollectorCore:
+    """Collects demonstrations and rollouts into a store and trains PNDMP from them.
+
+    Parameters
+    ----------
+    store : DemoStore
+    model_path : str
+        Where the trained model is saved (atomically).
+    factory : MessageFactory or None
+        Needed by the message-level methods only.
+    publish : callable or None
+        ``publish(endpoint_name, msg)``; the trained model goes to ``"model"``.
+    frame_id : str, default="world"
+    max_poses : int, default=10000
+        Larger paths are refused.
+    retrain_on_negative : bool, default=False
+        Retrain (in the background) after every new negative.
+    model_params : dict or None
+        Hyperparameters of a freshly fitted :class:`PNDMP`.
+    negative_push : float, default=1.0
+        Displacement of an informative negative, as a fraction of the contact depth.
+    negative_window : int, default=30
+        Half-width in samples of the informative negative's window.
+    mark_timeout : float, default=5.0
+        Seconds a ``mark_negative`` without an unmarked rollout waits for the next one.
+    log : logger-like, optional
+        Gets ``info``/``warning`` with formatted strings (an rclpy logger works).
+    clock : callable, default=time.monotonic
+    """
+
+    def __init__(self, store, *, model_path, factory=None, publish=None, frame_id="world",
+                 max_poses=10000, retrain_on_negative=False, model_params=None,
+                 negative_push=1.0, negative_window=30, mark_timeout=5.0, log=None,
+                 clock=time.monotonic):
+        self.store = store
+        self.model_path = os.path.expanduser(os.fspath(model_path))
+        self.factory = factory
+        self.publish = publish
+        self.frame_id = str(frame_id)
+        self.max_poses = int(max_poses)
+        self.retrain_on_negative = bool(retrain_on_negative)
+        self.model_params = dict(model_params or {})
+        self.negative_push = float(negative_push)
+        self.negative_window = int(negative_window)
+        self.mark_timeout = float(mark_timeout)
+        self.log = log if log is not None else _log
+        self.clock = clock
+        self.model_listeners = []          # callables(text) told of every new model
+        self._lock = threading.RLock()
+        self._pending_mark = None          # deadline (clock seconds) of a mark in waiting
+        self._pending_contacts = {}        # stamp -> contacts that came before their rollout
+        self._plans = {}                   # stamp -> (times, positions) sent to execute
+        self._trained = None               # (model, positive ids, negative ids)
+        self._train_lock = threading.Lock()
+        self._worker = concurrent.futures.ThreadPoolExecutor(
+            max_workers=1, thread_name_prefix="pndmp-retrain")
+        self._queued = None
+        self._restore_trained()
+
+    # ------------------------------------------------------------------ lifecycle
+    def shutdown(self, wait=True):
+        """Stop the retrain worker (a running fit finishes first when ``wait``)."""
+        self._worker.shutdown(wait=wait, cancel_futures=True)
+
+    def _restore_trained(self):
+        record = self.store.latest_model()
+        if record is None or record.path != self.model_path or not os.path.exists(
+                self.model_path):
+            return
+        try:
+            model = PNDMP.load(self.model_path)
+        except (OSError, ValueError) as exc:
+            self.log.warning(f"model file {self.model_path} unreadable, the next retrain fits "
+                             f"from scratch: {exc}")
+            return
+        self._trained = (model, set(record.positive_ids), set(record.negative_ids))
+
+    # ------------------------------------------------------------------ demonstrations
+    def add_demonstration(self, path):
+        """Store an operator demonstration (a :class:`PathArrays`)."""
+        try:
+            times, positions = check_path(path, expected_frame=self.frame_id,
+                                          max_poses=self.max_poses, name="demonstration")
+        except BadInput as exc:
+            return self._refuse(f"demonstration refused, nothing stored: {exc}")
+        demo_id = self.store.add(positions, times, frame_id=self.frame_id, source="operator",
+                                 stamp=path.stamp)
+        return self._accept(f"demonstration {demo_id} stored ({len(positions)} poses"
+                            f"{'' if times is not None else ', no stamps'}); "
+                            f"{self._counts_text()}", demo_id)
+
+    def label(self, positive):
+        """Label the most recent unlabelled operator demonstration."""
+        label = "positive" if positive else "negative"
+        demo_id = self.store.label_latest_unlabelled(label, source="operator")
+        if demo_id is None:
+            return self._refuse(f"nothing to label: no unlabelled demonstration; "
+                                f"{self._counts_text()}")
+        reply = self._accept(f"demonstration {demo_id} labelled {label}; {self._counts_text()}",
+                             demo_id)
+        if not positive and self.retrain_on_negative:
+            self.request_retrain()
+        return reply
+
+    # ------------------------------------------------------------------ rollouts
+    def add_plan(self, path):
+        """Remember a path sent for execution (to extend its rollout if cut short)."""
+        try:
+            times, positions = check_path(path, expected_frame=self.frame_id,
+                                          max_poses=self.max_poses, name="execute")
+        except BadInput as exc:
+            self.log.debug(f"execute path not remembered: {exc}")
+            return
+        with self._lock:
+            self._plans[round(path.stamp, 6)] = (times, positions)
+            while len(self._plans) > 64:
+                self._plans.pop(next(iter(self._plans)))
+
+    def add_rollout(self, path, contacts=None):
+        """Store an executed rollout; apply a waiting mark and waiting contacts."""
+        try:
+            times, positions = check_path(path, expected_frame=self.frame_id,
+                                          max_poses=self.max_poses, name="rollout")
+        except BadInput as exc:
+            return self._refuse(f"rollout refused, nothing stored: {exc}")
+        key = round(path.stamp, 6)
+        with self._lock:
+            plan = self._plans.get(key)
+            if contacts is None:
+                contacts = self._pending_contacts.pop(key, [])
+            marked = self._pending_mark is not None and self.clock() <= self._pending_mark
+            self._pending_mark = None
+            plan_times, plan_points = (None, None) if plan is None else plan
+            if plan_times is None:
+                plan_points = None     # a plan without stamps cannot extend a timed rollout
+            rollout_id = self.store.add(
+                positions, times, frame_id=self.frame_id, source="rollout", stamp=path.stamp,
+                label="negative" if marked else None, contacts=_with_index(contacts, positions),
+                plan=plan_points, plan_times=plan_times)
+        if marked:
+            reply = self._accept(f"rollout {rollout_id} stored and marked negative (the mark "
+                                 f"came first); {self._counts_text()}", rollout_id)
+            if self.retrain_on_negative:
+                self.request_retrain()
+            return reply
+        return self._accept(f"rollout {rollout_id} stored ({len(positions)} poses, "
+                            f"{len(contacts)} contacts)", rollout_id)
+
+    def add_contacts(self, stamp, contacts):
+        """Attach contacts to the rollout with header stamp ``stamp`` (or keep them for it)."""
+        contacts = list(contacts)
+        with self._lock:
+            row = self.store.find_by_stamp(stamp, tol=1e-6)
+            if row is None:
+                self._pending_contacts[round(float(stamp), 6)] = contacts
+                while len(self._pending_contacts) > 64:
+                    self._pending_contacts.pop(next(iter(self._pending_contacts)))
+                return Reply(True, "contacts kept for their rollout")
+            if contacts:
+                self.store.set_contacts(row.id, _with_index(contacts, row.points))
+        return Reply(True, f"{len(contacts)} contacts attached to rollout {row.id}", row.id)
+
+    def mark_negative(self):
+        """Mark the most recent rollout as a negative demonstration."""
+        with self._lock:
+            latest = self.store.latest(source="rollout")
+            if latest is None or latest.label is not None:
+                self._pending_mark = self.clock() + self.mark_timeout
+                return self._refuse(f"no unmarked rollout yet: the next rollout within "
+                                    f"{self.mark_timeout:g} s will be marked negative")
+            self.store.set_label(latest.id, "negative")
+        reply = self._accept(f"rollout {latest.id} marked negative "
+                             f"({len(latest.contacts)} contacts); {self._counts_text()}",
+                             latest.id)
+        if self.retrain_on_negative:
+            self.request_retrain()
+        return reply
+
+    # ------------------------------------------------------------------ training
+    def negative_of(self, demo):
+        """The negative demonstration a stored one stands for (spec 7).
+
+        A rollout with contacts becomes its informative negative; anything else is used as it
+        is. Returns an array (n, D) or a ``(times, positions)`` tuple.
+        """
+        if demo.source != "rollout" or not demo.contacts:
+            return demo.as_training_demo()
+        executed = demo.points
+        use_plan = (demo.plan is not None and demo.plan_times is not None
+                    and len(demo.plan) > len(executed))
+        planned = demo.plan if use_plan else executed
+        times = demo.plan_times if use_plan else demo.times
+        contacts = [Contact(index=int(c["index"]) if 0 <= c["index"] < len(executed)
+                            else _nearest(executed, c["point"]),
+                            point=np.asarray(c["point"], float),
+                            normal=np.asarray(c["normal"], float), depth=float(c["depth"]))
+                    for c in demo.contacts]
+        negative = informative_negative(planned, contacts, push=self.negative_push,
+                                        window=self.negative_window,
+                                        executed=executed if use_plan else None)
+        return negative if times is None else (times, negative)
+
+    def training_set(self):
+        """``(positives, negatives, positive_ids, negative_ids)`` from the store."""
+        pos_rows, neg_rows = self.store.labelled()
+        positives = [r.as_training_demo() for r in pos_rows]
+        negatives, neg_ids = [], []
+        for r in neg_rows:
+            try:
+                negatives.append(self.negative_of(r))
+                neg_ids.append(r.id)
+            except ValueError as exc:
+                self.log.warning(f"negative {r.id} left out of training: {exc}")
+        return positives, negatives, [r.id for r in pos_rows], neg_ids
+
+    def request_retrain(self):
+        """Queue a retrain on the worker thread; returns a Future of its :class:`Reply`.
+
+        A request made while another is still queued shares that one.
+        """
+        with self._lock:
+            if self._queued is not None and not self._queued.running() \
+                    and not self._queued.done():
+                return self._queued
+            try:
+                self._queued = self._worker.submit(self.retrain)
+            except RuntimeError:
+                done = concurrent.futures.Future()
+                done.set_result(Reply(False, "retrain refused: the collector is shutting down"))
+                return done
+            return self._queued
+
+    def retrain(self):
+        """PNEM on all labelled data, warm-started; save, publish, return a :class:`Reply`.
+
+        Runs on the caller's thread (the worker calls it; tests may call it directly).
+        """
+        with self._train_lock:
+            t0 = time.perf_counter()
+            try:
+                positives, negatives, pos_ids, neg_ids = self.training_set()
+                if not positives:
+                    return self._refuse(
+                        f"retrain needs at least one positive demonstration, got 0 "
+                        f"({len(negatives)} negatives); label one with "
+                        f"label_demonstration first")
+                model, how = self._fit(positives, negatives, pos_ids, neg_ids)
+                text = json.dumps(model.to_dict())
+                folder = os.path.dirname(os.path.abspath(self.model_path))
+                os.makedirs(folder, exist_ok=True)
+                atomic_write_text(self.model_path, text)
+                self.store.record_model(self.model_path, pos_ids, neg_ids, note=how)
+                self._trained = (model, set(pos_ids), set(neg_ids))
+            except (ValueError, TypeError, FloatingPointError, np.linalg.LinAlgError,
+                    OSError) as exc:
+                return self._refuse(f"retrain failed, model unchanged: {exc}")
+            elapsed = time.perf_counter() - t0
+            self._emit_model(text)
+            return self._accept(f"model trained ({how}) on {len(positives)} positives and "
+                                f"{len(negatives)} negatives in {elapsed:.2f} s, saved to "
+                                f"{self.model_path}")
+
+    def _fit(self, positives, negatives, pos_ids, neg_ids):
+        trained = self._trained
+        if trained is not None:
+            model, seen_pos, seen_neg = trained
+            if seen_pos <= set(pos_ids) and seen_neg <= set(neg_ids):
+                new_pos = [d for i, d in zip(pos_ids, positives) if i not in seen_pos]
+                new_neg = [d for i, d in zip(neg_ids, negatives) if i not in seen_neg]
+                warm = PNDMP.from_dict(model.to_dict())     # never mutate the last good one
+                warm.partial_fit(positives=new_pos, negatives=new_neg)
+                return warm, (f"warm start, +{len(new_pos)} positives, "
+                              f"+{len(new_neg)} negatives")
+        model = PNDMP(**self.model_params).fit(positives, negatives)
+        return model, "fresh fit"
+
+    def _emit_model(self, text):
+        for listener in list(self.model_listeners):
+            listener(text)
+        if self.publish is not None and self.factory is not None:
+            self.publish("model", self.factory.make("std_msgs/msg/String", data=text))
+
+    # ------------------------------------------------------------------ messages
+    def on_demonstration(self, msg):
+        """nav_msgs/Path on ``demonstrations``."""
+        try:
+            path = cv.path_to_arrays(msg, max_poses=self.max_poses)
+        except ValueError as exc:
+            return self._refuse(f"demonstration refused, nothing stored: {exc}")
+        return self.add_demonstration(path)
+
+    def handle_label(self, request):
+        """std_srvs/SetBool on ``label_demonstration``."""
+        reply = self.label(bool(request.data))
+        return self.factory.make("std_srvs/srv/SetBool_Response", success=reply.ok,
+                                 message=reply.message)
+
+    def on_execute(self, msg):
+        """nav_msgs/Path on ``execute`` (remembered as the plan of its rollout)."""
+        try:
+            self.add_plan(cv.path_to_arrays(msg, max_poses=self.max_poses))
+        except ValueError as exc:
+            self.log.debug(f"execute path not remembered: {exc}")
+
+    def on_rollout(self, msg):
+        """nav_msgs/Path on ``rollouts``."""
+        try:
+            path = cv.path_to_arrays(msg, max_poses=self.max_poses)
+        except ValueError as exc:
+            return self._refuse(f"rollout refused, nothing stored: {exc}")
+        return self.add_rollout(path)
+
+    def on_rollout_contacts(self, msg):
+        """geometry_msgs/PoseArray on ``rollout_contacts``."""
+        try:
+            contacts = cv.pose_array_to_contacts(msg)
+            for c in contacts:
+                if not (np.all(np.isfinite(c["point"])) and np.isfinite(c["depth"])):
+                    raise ValueError("contact points must be finite, got NaN or inf.")
+                c["index"] = -1
+        except ValueError as exc:
+            return self._refuse(f"rollout contacts refused: {exc}")
+        return self.add_contacts(cv.header_to_seconds(msg.header), contacts)
+
+    def on_mark_negative(self, msg):
+        """std_msgs/Empty on ``mark_negative``."""
+        return self.mark_negative()
+
+    def handle_retrain(self, request):
+        """std_srvs/Trigger on ``retrain``: waits for the worker, not on it."""
+        reply = self.request_retrain().result()
+        return self.factory.make("std_srvs/srv/Trigger_Response", success=reply.ok,
+                                 message=reply.message)
+
+    # ------------------------------------------------------------------ helpers
+    def _counts_text(self):
+        c = self.store.counts()
+        return (f"{c['positive']} positive, {c['negative']} negative, {c['unlabelled']} "
+                f"unlabelled")
+
+    def _accept(self, message, demo_id=None):
+        self.log.info(message)
+        return Reply(True, message, demo_id)
+
+    def _refuse(self, message):
+        self.log.warning(message)
+        return Reply(False, message)
+
+
+def _nearest(path, point):
+    """Index of the sample of ``path`` (n, D) nearest to ``point`` (D,)."""
+    d = np.linalg.norm(np.asarray(path, float) - np.asarray(point, float)[None, :], axis=1)
+    return int(np.argmin(d))
+
+
+def _with_index(contacts, positions):
+    """Contacts as dicts with a valid waypoint index (the nearest sample when unknown)."""
+    out = []
+    for c in contacts or ():
+        get = c.get if isinstance(c, dict) else lambda k, c=c: getattr(c, k)
+        index = int(get("index")) if (not isinstance(c, dict) or "index" in c) else -1
+        if not 0 <= index < len(positions):
+            index = _nearest(positions, get("point"))
+        out.append({"index": index, "point": np.asarray(get("point"), float).tolist(),
+                    "normal": np.asarray(get("normal"), float).tolist(),
+                    "depth": float(get("depth"))})
+    return out

@@ -1,0 +1,235 @@
+"""The trajectory server's behaviour: hold a model, swap it atomically, answer plans.
+
+A plan request takes one reference to the current model at its start and finishes on it,
+whatever arrives meanwhile; a new model is fully parsed and checked before the reference is
+replaced (one assignment), so a request never sees half a model. Before the first model, a
+plan answers an empty Path and says why.
+"""
+from __future__ import annotations
+
+import json
+import logging
+import math
+import os
+import threading
+from dataclasses import dataclass, field
+from typing import Optional
+
+import numpy as np
+
+from pndmp_core.pndmp import PNDMP
+
+from .. import conversions as cv
+from .validation import BadInput, check_frame, check_point
+
+__all__ = ["TrajectoryServerCore", "PlanResult"]
+
+_log = logging.getLogger(__name__)
+
+
+@dataclass
+class PlanResult:
+    """The answer to one plan request.
+
+    Attributes
+    ----------
+    ok : bool
+    message : str
+        Why it failed, or a one-line summary.
+    times : ndarray of shape (n_steps,)
+        Seconds from the request time (empty on failure).
+    positions : ndarray of shape (n_steps, 3)
+        Metres (empty on failure).
+    orientation : ndarray of shape (4,)
+        The goal's orientation, kept along the path.
+    model_version : int
+        Which model answered (0: none).
+    """
+
+    ok: bool
+    message: str
+    times: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    positions: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    orientation: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 0.0, 1.0]))
+    model_version: int = 0
+
+
+@dataclass(frozen=True)
+class _Loaded:
+    model: PNDMP
+    version: int
+    source: str
+
+
+class TrajectoryServerCore:
+    """Plans with the current PNDMP model.
+
+    Parameters
+    ----------
+    factory : MessageFactory or None
+        Needed by the message-level methods only.
+    frame_id : str, default="world"
+        Frame of requests and plans.
+    negative_weight : float, default=0.5
+        lambda at request time (spec 6); changed at run time by :meth:`set_negative_weight`.
+    duration : float, default=0.0
+        Plan duration in seconds; 0 means the model's (mean of its positives).
+    n_points : int, default=0
+        Poses per plan; 0 means the model's.
+    log : logger-like, optional
+        Gets ``info``/``warning`` with formatted strings (an rclpy logger works).
+    """
+
+    def __init__(self, factory=None, *, frame_id="world", negative_weight=0.5, duration=0.0,
+                 n_points=0, log=None):
+        self.factory = factory
+        self.frame_id = str(frame_id)
+        self.duration = float(duration)
+        self.n_points = int(n_points)
+        self.log = log if log is not None else _log
+        self._loaded: Optional[_Loaded] = None
+        self._swap_lock = threading.Lock()
+        self._version = 0
+        reason = self.check_negative_weight(negative_weight)
+        if reason:
+            raise ValueError(reason)
+        self.negative_weight = float(negative_weight)
+
+    # ------------------------------------------------------------------ the model
+    @property
+    def model(self):
+        """The current model, or None."""
+        loaded = self._loaded
+        return None if loaded is None else loaded.model
+
+    @property
+    def model_version(self):
+        """How many models have been installed (0: none yet)."""
+        loaded = self._loaded
+        return 0 if loaded is None else loaded.version
+
+    def set_model(self, model, source="direct"):
+        """Install a fitted model (atomically); returns its version number."""
+        if not hasattr(model, "path_"):
+            raise ValueError("model must be a fitted PNDMP, got an unfitted one.")
+        if int(model.n_dims_) != 3:
+            raise ValueError(f"model must have 3 dimensions (x, y, z), got {model.n_dims_}.")
+        with self._swap_lock:
+            self._version += 1
+            self._loaded = _Loaded(model=model, version=self._version, source=source)
+            version = self._version
+        self.log.info(f"model {version} installed from {source} "
+                      f"({model.n_components} components)")
+        return version
+
+    def set_model_json(self, text, source="model topic"):
+        """Parse a model (JSON text of :meth:`PNDMP.to_dict`) and install it.
+
+        Returns
+        -------
+        (ok, message)
+        """
+        try:
+            model = PNDMP.from_dict(json.loads(text))
+            version = self.set_model(model, source=source)
+        except (ValueError, TypeError, KeyError) as exc:
+            msg = f"model from {source} refused, keeping model {self.model_version}: {exc}"
+            self.log.warning(msg)
+            return False, msg
+        return True, f"model {version} installed"
+
+    def load_model_file(self, path):
+        """Load ``path`` if it exists; returns ``(ok, message)``."""
+        path = os.path.expanduser(os.fspath(path))
+        if not path:
+            return False, "no model_path given"
+        if not os.path.exists(path):
+            msg = f"model file not found, waiting for a model on the topic: {path}"
+            self.log.info(msg)
+            return False, msg
+        try:
+            with open(path, encoding="utf-8") as fh:
+                text = fh.read()
+        except OSError as exc:
+            msg = f"model file unreadable: {path}: {exc}"
+            self.log.warning(msg)
+            return False, msg
+        return self.set_model_json(text, source=path)
+
+    # ------------------------------------------------------------------ the dial
+    def check_negative_weight(self, value):
+        """Why ``value`` cannot be the negative weight (error-message form), or None."""
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            return f"negative_weight must be a float, got {value!r}."
+        if not math.isfinite(value) or value < 0:
+            return f"negative_weight must be a finite value >= 0, got {value!r}."
+        model = self.model
+        top = 2.0 if model is None else float(model.max_negative_weight)
+        if value > top:
+            return f"negative_weight must be in [0, {top:g}] (the model's max_negative_weight)" \
+                   f", got {value!r}."
+        return None
+
+    def set_negative_weight(self, value):
+        """Apply a screened negative weight (the post-set parameter callback)."""
+        self.negative_weight = float(value)
+        self.log.info(f"negative_weight set to {self.negative_weight:g}")
+
+    # ------------------------------------------------------------------ planning
+    def plan(self, start, goal, goal_orientation=(0.0, 0.0, 0.0, 1.0)):
+        """Plan from ``start`` (3,) to ``goal`` (3,) with the current model.
+
+        Never raises for bad input: the result says what went wrong.
+        """
+        loaded = self._loaded          # one reference for the whole request
+        if loaded is None:
+            return PlanResult(False, "no model yet: plan answers an empty Path until a model "
+                                     "arrives on the model topic or model_path exists")
+        try:
+            start = check_point(start, "start")
+            goal = check_point(goal, "goal")
+            q = np.asarray(goal_orientation, dtype=float)
+            if not np.all(np.isfinite(q)) or np.linalg.norm(q) == 0:
+                q = np.array([0.0, 0.0, 0.0, 1.0])
+            else:
+                q = q / np.linalg.norm(q)
+            traj = loaded.model.generate(
+                start, goal, duration=self.duration if self.duration > 0 else None,
+                n_points=self.n_points if self.n_points > 0 else None,
+                negative_weight=self.negative_weight)
+        except (BadInput, ValueError, TypeError, FloatingPointError) as exc:
+            return PlanResult(False, f"plan refused: {exc}", model_version=loaded.version)
+        if not np.all(np.isfinite(traj.position)):
+            return PlanResult(False, "plan failed: the model produced non-finite positions",
+                              model_version=loaded.version)
+        return PlanResult(True, f"{len(traj.t)} poses over {traj.duration:.3f} s with model "
+                                f"{loaded.version} at negative_weight "
+                                f"{self.negative_weight:g}",
+                          times=traj.t, positions=traj.position, orientation=q,
+                          model_version=loaded.version)
+
+    # ------------------------------------------------------------------ messages
+    def handle_plan(self, request, now):
+        """nav_msgs/GetPlan request -> response (an empty Path on failure)."""
+        result = None
+        try:
+            start, _, start_frame, _ = cv.pose_stamped_to_arrays(request.start)
+            goal, goal_q, goal_frame, _ = cv.pose_stamped_to_arrays(request.goal)
+            check_frame(start_frame, self.frame_id, "request.start")
+            check_frame(goal_frame, self.frame_id, "request.goal")
+        except (BadInput, ValueError, TypeError, AttributeError) as exc:
+            result = PlanResult(False, f"plan refused: {exc}")
+        if result is None:
+            result = self.plan(start, goal, goal_q)
+        if result.ok:
+            self.log.info(f"plan: {result.message}")
+        else:
+            self.log.warning(f"plan: empty Path: {result.message}")
+        path = cv.arrays_to_path(self.factory, result.times, result.positions,
+                                 frame_id=self.frame_id, stamp=now,
+                                 orientations=result.orientation)
+        return self.factory.make("nav_msgs/srv/GetPlan_Response", plan=path)
+
+    def on_model(self, msg):
+        """std_msgs/String with the model JSON."""
+        self.set_model_json(msg.data)

@@ -1,0 +1,112 @@
+"""Which endpoints each node has, of which type and QoS, handled by which core method.
+
+The rclpy nodes create exactly these endpoints (``pndmp_ros._node.CoreNode``), and the
+in-process tests route messages by exactly this table, so the two cannot drift apart.
+
+Names are relative to the node's namespace (``/pndmp`` by default) except ``/joint_states``.
+``qos`` names a profile of :mod:`pndmp_ros.qos`: ``PATH`` (reliable, keep last 10),
+``MODEL`` (reliable, transient local, keep last 1), ``EVENT`` (reliable, keep last 10),
+``SENSOR`` (``qos_profile_sensor_data``). ``group`` names a callback group of the node:
+endpoints in one group never run concurrently; different groups may (MultiThreadedExecutor).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = ["Endpoint", "Timer", "ENDPOINTS", "TIMERS", "endpoints_of"]
+
+
+@dataclass(frozen=True)
+class Endpoint:
+    """A publisher (``pub``), subscription (``sub``) or service server (``srv``)."""
+
+    kind: str
+    name: str
+    type: str
+    qos: str = ""
+    handler: str = ""
+    group: str = "main"
+    description: str = ""
+
+
+@dataclass(frozen=True)
+class Timer:
+    """A periodic callback whose rate (Hz) is the parameter ``rate_parameter``."""
+
+    name: str
+    rate_parameter: str
+    handler: str
+    group: str = "main"
+
+
+ENDPOINTS = {
+    "trajectory_server": (
+        Endpoint("srv", "plan", "nav_msgs/srv/GetPlan", handler="handle_plan", group="plan",
+                 description="plan a Path from request.start to request.goal"),
+        Endpoint("sub", "model", "std_msgs/msg/String", "MODEL", "on_model", group="model",
+                 description="PNDMP model (JSON); swapped atomically"),
+    ),
+    "demo_collector": (
+        Endpoint("sub", "demonstrations", "nav_msgs/msg/Path", "PATH", "on_demonstration",
+                 description="one message = one demonstration, stored before acknowledged"),
+        Endpoint("srv", "label_demonstration", "std_srvs/srv/SetBool", handler="handle_label",
+                 description="label the most recent unlabelled demonstration "
+                             "(true = positive)"),
+        Endpoint("sub", "execute", "nav_msgs/msg/Path", "PATH", "on_execute",
+                 description="plans sent for execution (to extend a rollout cut short)"),
+        Endpoint("sub", "rollouts", "nav_msgs/msg/Path", "PATH", "on_rollout",
+                 description="executed rollouts"),
+        Endpoint("sub", "rollout_contacts", "geometry_msgs/msg/PoseArray", "PATH",
+                 "on_rollout_contacts",
+                 description="contacts of the rollout with the same stamp"),
+        Endpoint("sub", "mark_negative", "std_msgs/msg/Empty", "EVENT", "on_mark_negative",
+                 description="mark the most recent rollout as a negative demonstration"),
+        Endpoint("srv", "retrain", "std_srvs/srv/Trigger", handler="handle_retrain",
+                 group="retrain",
+                 description="PNEM on all labelled data, warm-started; publishes model"),
+        Endpoint("pub", "model", "std_msgs/msg/String", "MODEL",
+                 description="the trained model (JSON), latched"),
+    ),
+    "sim_bridge": (
+        Endpoint("sub", "execute", "nav_msgs/msg/Path", "PATH", "on_execute",
+                 description="a path to play back on the simulated Panda"),
+        Endpoint("pub", "rollouts", "nav_msgs/msg/Path", "PATH",
+                 description="the executed end-effector path"),
+        Endpoint("pub", "rollout_collided", "std_msgs/msg/Bool", "PATH",
+                 description="whether the rollout collided"),
+        Endpoint("pub", "rollout_contacts", "geometry_msgs/msg/PoseArray", "PATH",
+                 description="contact points and normals (x axis; roll carries depth)"),
+        Endpoint("pub", "mark_negative", "std_msgs/msg/Empty", "EVENT",
+                 description="published on a collision when auto_mark_collisions is true"),
+        Endpoint("pub", "/joint_states", "sensor_msgs/msg/JointState", "SENSOR",
+                 description="Panda joint positions and velocities"),
+        Endpoint("pub", "camera/image_raw", "sensor_msgs/msg/Image", "SENSOR",
+                 description="overhead camera, rgb8"),
+        Endpoint("pub", "camera/depth", "sensor_msgs/msg/Image", "SENSOR",
+                 description="overhead camera depth, 32FC1, metres"),
+        Endpoint("pub", "camera/camera_info", "sensor_msgs/msg/CameraInfo", "SENSOR",
+                 description="overhead camera intrinsics"),
+    ),
+    "bottle_detector": (
+        Endpoint("sub", "camera/image_raw", "sensor_msgs/msg/Image", "SENSOR", "on_image"),
+        Endpoint("sub", "camera/depth", "sensor_msgs/msg/Image", "SENSOR", "on_depth"),
+        Endpoint("sub", "camera/camera_info", "sensor_msgs/msg/CameraInfo", "SENSOR",
+                 "on_camera_info"),
+        Endpoint("pub", "bottle_pose", "geometry_msgs/msg/PoseStamped", "PATH",
+                 description="bottle position and yaw (cap to sticker), world frame"),
+    ),
+}
+
+TIMERS = {
+    "trajectory_server": (),
+    "demo_collector": (),
+    "sim_bridge": (
+        Timer("camera", "camera_rate", "on_camera_timer"),
+    ),
+    "bottle_detector": (),
+}
+
+
+def endpoints_of(node, kind=None):
+    """The endpoints of ``node``, optionally of one ``kind``."""
+    return tuple(e for e in ENDPOINTS[node] if kind is None or e.kind == kind)

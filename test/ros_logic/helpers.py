@@ -1,0 +1,83 @@
+"""Shared helpers of the ROS-logic tests: demonstrations, an in-process bus."""
+import numpy as np
+
+from pndmp_ros import conversions as cv
+from pndmp_ros._logic.wiring import ENDPOINTS
+
+START = np.array([0.4, -0.2, 0.3])
+GOAL = np.array([0.5, 0.2, 0.2])
+
+
+def demo(k=0, n=100, duration=2.0, start=START, goal=GOAL, bump=0.1):
+    """A minimum-jerk reach with a bump in z: (times (n,), positions (n, 3))."""
+    t = np.linspace(0.0, duration, n)
+    s = t / duration
+    p = start + (goal - start) * (10 * s**3 - 15 * s**4 + 6 * s**5)[:, None]
+    p[:, 2] += bump * np.sin(np.pi * s) + 0.004 * k
+    p[:, 0] += 0.003 * k * np.sin(2 * np.pi * s)
+    return t, p
+
+
+def path_msg(factory, times, positions, *, frame_id="world", stamp=100.0):
+    return cv.arrays_to_path(factory, times, positions, frame_id=frame_id, stamp=stamp)
+
+
+def plan_request(factory, start, goal, *, frame_id="", goal_q=(0.0, 0.0, 0.0, 1.0)):
+    return factory.make(
+        "nav_msgs/srv/GetPlan_Request",
+        start=cv.pose_stamped(factory, start, frame_id=frame_id, stamp=0.0),
+        goal=cv.pose_stamped(factory, goal, goal_q, frame_id=frame_id, stamp=0.0),
+        tolerance=0.0)
+
+
+class Bus:
+    """Routes messages between cores in-process, by the node wiring table.
+
+    Every published message is serialised to CDR and back with its Jazzy type before it
+    is delivered, as it would be on the wire.
+    """
+
+    def __init__(self, typestore, namespace="/pndmp"):
+        self.typestore = typestore
+        self.ns = namespace
+        self.subscribers = {}     # full topic name -> [callable]
+        self.services = {}        # full service name -> callable(request)
+        self.log = []             # (topic, msg) as published
+        self.now = 1000.0
+
+    def full(self, name):
+        return name if name.startswith("/") else f"{self.ns}/{name}"
+
+    def attach(self, node, core):
+        for e in ENDPOINTS[node]:
+            if e.kind == "sub":
+                self.subscribers.setdefault(self.full(e.name), []).append(
+                    getattr(core, e.handler))
+            elif e.kind == "srv":
+                handler = getattr(core, e.handler)
+                if e.handler == "handle_plan":
+                    self.services[self.full(e.name)] = (
+                        lambda req, h=handler: h(req, self.now))
+                else:
+                    self.services[self.full(e.name)] = handler
+
+    def publisher(self, node):
+        names = {e.name for e in ENDPOINTS[node] if e.kind == "pub"}
+
+        def publish(name, msg):
+            assert name in names, f"{node} has no publisher {name!r}"
+            self.deliver(self.full(name), msg)
+
+        return publish
+
+    def deliver(self, topic, msg):
+        wire = self.typestore.serialize_cdr(msg, msg.__msgtype__)
+        self.log.append((topic, msg))
+        for callback in self.subscribers.get(topic, []):
+            callback(self.typestore.deserialize_cdr(wire, msg.__msgtype__))
+
+    def call(self, name, request):
+        return self.services[self.full(name)](request)
+
+    def messages(self, topic):
+        return [m for t, m in self.log if t == self.full(topic)]
