@@ -10,7 +10,8 @@ from ._base import ConvergenceWarning
 from ._gaussian import (Standardizer, floor_eigenvalues, log_gaussian_density,
                         precision_cholesky)
 from ._match import match_components, symmetric_kl
-from ._pnem import PNGaussianMixture, estimate_signed_parameters
+from ._mstep import estimate_signed_parameters
+from ._pnem import PNGaussianMixture
 from ._pnkmeans import PNKMeans, initial_mixture, kmeans_plusplus, pn_kmeans
 
 __all__ = [

@@ -123,8 +123,12 @@ class _BaseMixture:
         raise NotImplementedError  # pragma: no cover
 
     def _prepare(self, U, V, negative_weight, params0, standardizer):
-        """Per-fit context for ``_m_step`` (e.g. the trust-region reference); default None."""
-        return None
+        """Per-fit context for ``_m_step`` (e.g. the trust-region reference).
+
+        Returns the (possibly adjusted) initial parameters and the context; default: the
+        parameters unchanged and None.
+        """
+        return params0, None
 
     # ------------------------------------------------------------------ input
     def _check_data(self, X_pos, X_neg):
@@ -208,7 +212,7 @@ class _BaseMixture:
         negative_weight = float(self.negative_weight) if V.shape[0] else 0.0
         rng = check_random_state(self.random_state)
         params0, init_info = self._initial_parameters(U, V, negative_weight, std, rng)
-        context = self._prepare(U, V, negative_weight, params0, std)
+        params0, context = self._prepare(U, V, negative_weight, params0, std)
         res = self._run(U, V, negative_weight, params0, context, self.max_iter, self.tol)
         state = res["state"]
         self.center_, self.scale_ = std.center.copy(), std.scale.copy()

@@ -16,14 +16,11 @@ import numpy as np
 
 from .._validation import (check_array, check_is_fitted, check_random_state, check_scalar,
                            check_shape)
-from ._gaussian import floor_eigenvalues
+from ._mstep import POSITIVE_MASS_THRESHOLD, estimate_signed_parameters
 
 __all__ = ["PNKMeans", "initial_mixture", "kmeans_plusplus", "pn_kmeans"]
 
 logger = logging.getLogger(__name__)
-
-#: positive mass N_k^+ below which a cluster (or component) keeps its parameters
-POSITIVE_MASS_THRESHOLD = 1e-8
 
 
 def _sq_distances(X, centres):
@@ -220,53 +217,54 @@ def _check_negatives(X_neg, n_features):
     return V
 
 
-def initial_mixture(U, V, labels_u, labels_v, centres, negative_weight, mass_floor, reg):
+def initial_mixture(U, V, labels_u, labels_v, centres, negative_weight, mass_floor, reg, *,
+                    covariance_cap=None, reg_mode="clip"):
     """GMM parameters from a (PN)Kmeans partition (spec 5).
 
-    ``pi_k`` from the signed masses ``N_k^+ - lambda_k N_k^-``, ``mu_k`` = the centres, and
-    ``Sigma_k`` = the signed scatter about the centre divided by the signed mass, floored at
-    ``reg`` (eigenvalue clip). A cluster without positive mass (below
-    ``POSITIVE_MASS_THRESHOLD``) gets the positives' overall covariance and weight
+    The signed M-step of PNEM with hard (one-hot) responsibilities: ``pi_k`` from the signed
+    masses ``N_k^+ - lambda_k N_k^-``, ``mu_k`` the signed cluster mean (the PNKmeans centre
+    of a converged partition), ``Sigma_k`` the signed scatter, floored. With
+    ``covariance_cap`` given, the cap of PNEM lowers ``lambda_k`` here too (then ``mu_k``
+    moves back towards the positive mean). Without it, a cluster whose negatives spread like
+    its positives gets a floor-thin initial covariance and an absurd objective (measured: one
+    Gaussian, negatives shifted by 1.5 sigma, lambda = 0.45: L = 3.8e5 at the initial
+    parameters and PNEM stalled at iteration 0). A cluster without positive mass (below
+    ``POSITIVE_MASS_THRESHOLD``) gets its centre, the positives' overall covariance and weight
     ``POSITIVE_MASS_THRESHOLD`` before renormalisation.
 
     Parameters
     ----------
     U : ndarray of shape (n_pos, n_features)
     V : ndarray of shape (n_neg, n_features)
-    labels_u, labels_v : ndarray of int
+    labels_u : ndarray of int, shape (n_pos,)
+    labels_v : ndarray of int, shape (n_neg,) (may be empty)
     centres : ndarray of shape (n_components, n_features)
     negative_weight, mass_floor, reg : float
+    covariance_cap : float or None, default=None
+    reg_mode : {"clip", "add"}, default="clip"
 
     Returns
     -------
     weights (K,), means (K, F), covariances (K, F, F)
     """
     n_clusters, n_features = centres.shape
+    resp_u = np.zeros((U.shape[0], n_clusters))
+    resp_u[np.arange(U.shape[0]), labels_u] = 1.0
     use_neg = V.shape[0] > 0 and negative_weight > 0 and labels_v.size == V.shape[0]
-    _, lam_k, pos_mass = _signed_centres(U, V, labels_u, labels_v if use_neg else None,
-                                         centres, negative_weight if use_neg else 0.0,
-                                         mass_floor)
-    n_u = U.shape[0]
-    scatter = np.zeros((n_clusters, n_features, n_features))
-    neg_mass = np.zeros(n_clusters)
+    resp_v = None
     if use_neg:
-        neg_mass = np.bincount(labels_v, minlength=n_clusters) / V.shape[0]
-    for k in range(n_clusters):
-        du = U[labels_u == k] - centres[k]
-        scatter[k] = du.T @ du / n_u
-        if use_neg and lam_k[k] > 0:
-            dv = V[labels_v == k] - centres[k]
-            scatter[k] -= lam_k[k] * (dv.T @ dv) / V.shape[0]
-    mass = pos_mass - lam_k * neg_mass
-    active = pos_mass >= POSITIVE_MASS_THRESHOLD
-    covariances = np.empty_like(scatter)
-    covariances[active] = scatter[active] / mass[active, None, None]
-    if np.any(~active):
-        covariances[~active] = np.cov(U, rowvar=False, bias=True).reshape(n_features,
-                                                                          n_features)
-        mass = np.where(active, mass, POSITIVE_MASS_THRESHOLD)
-    covariances = floor_eigenvalues(covariances, reg)
-    return mass / mass.sum(), centres.copy(), covariances
+        resp_v = np.zeros((V.shape[0], n_clusters))
+        resp_v[np.arange(V.shape[0]), labels_v] = 1.0
+    overall = np.cov(U, rowvar=False, bias=True).reshape(n_features, n_features)
+    previous = (None, centres, np.repeat(overall[None], n_clusters, axis=0))
+    (weights, means, covariances), info = estimate_signed_parameters(
+        U, resp_u, V, resp_v, negative_weight if use_neg else 0.0, mass_floor=mass_floor,
+        covariance_cap=covariance_cap, reg=reg, reg_mode=reg_mode, previous=previous)
+    empty = info["positive_mass"] < POSITIVE_MASS_THRESHOLD
+    if np.any(empty):
+        weights = np.where(empty, POSITIVE_MASS_THRESHOLD, weights)
+        weights = weights / weights.sum()
+    return weights, means, covariances
 
 
 class PNKMeans:

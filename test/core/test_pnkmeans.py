@@ -116,7 +116,7 @@ def test_initial_mixture_at_lambda_zero_is_the_partition_moments(rng):
                                  res["centres"], 0.0, 0.5, 1e-6)
     lab = res["labels_pos"]
     assert_allclose(w, np.bincount(lab, minlength=3) / 120, rtol=1e-12)
-    assert_allclose(mu, res["centres"], rtol=0, atol=0)
+    assert_allclose(mu, res["centres"], rtol=1e-12, atol=1e-15)
     for k in range(3):
         assert_allclose(cov[k], np.cov(X[lab == k], rowvar=False, bias=True), rtol=1e-10)
 
