@@ -1,0 +1,70 @@
+# Parameters of the pndmp nodes, with their defaults (the nodes declare exactly these;
+# test/ros_logic/test_ros_parameters.py holds this file to pndmp_ros/parameters.py).
+# Pass another file with:  ros2 launch pndmp sim.launch.py params_file:=/path/to.yaml
+# Keys match the node in any namespace (/**/<node>).
+
+/**/trajectory_server:
+  ros__parameters:
+    # lambda at request time (spec 6): how strongly plans avoid the negatives; applied through the lambda path, no retraining; changeable at run time [dimensionless]
+    negative_weight: 0.5
+    # plan duration; 0 means the model's (mean of its positives) [s]
+    duration: 0.0
+    # poses per plan; 0 means the model's [poses]
+    n_points: 0
+    # frame of every path and pose
+    frame_id: "world"
+    # model file loaded at start if present (the collector saves here) [path]
+    model_path: "~/.ros/pndmp/model.json"
+
+/**/demo_collector:
+  ros__parameters:
+    # folder of the demonstration store (pndmp.db, SQLite WAL) [path]
+    data_dir: "~/.ros/pndmp"
+    # where the trained model is saved; empty means data_dir/model.json [path]
+    model_path: ""
+    # frame of every path and pose
+    frame_id: "world"
+    # paths with more poses are refused [poses]
+    max_poses: 10000
+    # retrain in the background after every new negative [bool]
+    retrain_on_negative: false
+    # Gaussian components of a freshly fitted model [components]
+    n_components: 4
+    # lambda used in training (top of the lambda path) [dimensionless]
+    train_negative_weight: 0.5
+    # seed of the k-means++ initialisation [seed]
+    random_seed: 0
+    # informative negative: displacement into the obstacle as a fraction of the contact depth [fraction]
+    negative_push: 1.0
+    # informative negative: half-width of the smooth window around a contact [samples]
+    negative_window: 30
+    # a mark_negative with no unmarked rollout waits this long for the next rollout [s]
+    mark_timeout: 5.0
+
+/**/sim_bridge:
+  ros__parameters:
+    # frame of every path and pose
+    frame_id: "world"
+    # frame of the camera images
+    camera_frame: "camera_optical_frame"
+    # rate of camera frames and joint states [Hz]
+    camera_rate: 2.0
+    # publish mark_negative when a rollout collides (closes the DAgger loop) [bool]
+    auto_mark_collisions: false
+    # playback: kinematic (IK, exact contacts) or physics (position control at 240 Hz)
+    mode: "kinematic"
+    # scene seed (bottle placement) [seed]
+    seed: 0
+    # grid cell 0-8 of the bottle; -1 means the seed's [cell]
+    bottle_cell: -1
+    # paths with more poses are refused [poses]
+    max_poses: 10000
+
+/**/bottle_detector:
+  ros__parameters:
+    # frame of bottle_pose
+    world_frame: "world"
+    # world_from_camera of the camera optical frame, 16 values row-major (the simulated overhead camera by default) [m]
+    camera_pose: [0.0, -1.0, 0.0, 0.55, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.85, 0.0, 0.0, 0.0, 1.0]
+    # largest stamp difference of a paired image and depth frame [s]
+    max_skew: 0.02

@@ -1,0 +1,132 @@
+"""What the four node modules share: the rclpy message factory and the endpoint wiring.
+
+:class:`CoreNode` creates a node's publishers, subscriptions, services and timers from
+:mod:`pndmp_ros._logic.wiring` with the QoS of :mod:`pndmp_ros.qos`, one
+``MutuallyExclusiveCallbackGroup`` per group named there, and routes every callback to the
+core object's handler inside a guard: a handler that raises is logged as an error and the
+node goes on (a service then answers ``success=False`` with the error, or an empty response).
+"""
+from __future__ import annotations
+
+import importlib
+import traceback
+
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.node import Node
+
+from .conversions import MessageFactory
+from ._logic.wiring import ENDPOINTS, TIMERS
+from .parameters import declare_parameters
+from .qos import PROFILES
+
+__all__ = ["CoreNode", "rclpy_factory", "message_type"]
+
+
+def message_type(name):
+    """The rclpy class of ``"pkg/msg/Name"``, ``"pkg/srv/Name"`` or ``"pkg/srv/Name_Request"``.
+
+    (What ``rosidl_runtime_py.utilities.get_message`` does: import ``pkg.msg``, take
+    ``Name``.)
+    """
+    package, kind, type_name = name.split("/")
+    part = None
+    if kind == "srv":
+        for suffix in ("_Request", "_Response"):
+            if type_name.endswith(suffix):
+                type_name, part = type_name[: -len(suffix)], suffix[1:]
+    cls = getattr(importlib.import_module(f"{package}.{kind}"), type_name)
+    return getattr(cls, part) if part else cls
+
+
+def rclpy_factory():
+    """A :class:`MessageFactory` over the rclpy message classes."""
+    return MessageFactory(message_type, sequences="array")
+
+
+class CoreNode(Node):
+    """An rclpy node whose behaviour is a plain core object (see the module docstring)."""
+
+    def __init__(self, node_name, **kwargs):
+        super().__init__(node_name, **kwargs)
+        self.factory = rclpy_factory()
+        self._groups = {}
+        self._publishers_by_name = {}
+        self._endpoints = []
+
+    # ------------------------------------------------------------------ set-up
+    def declare_node_parameters(self, node_key):
+        """Declare the node's parameters from :data:`pndmp_ros.parameters.PARAMETERS`."""
+        return declare_parameters(self, node_key)
+
+    def group(self, name):
+        """The callback group ``name`` (created on first use)."""
+        if name not in self._groups:
+            self._groups[name] = MutuallyExclusiveCallbackGroup()
+        return self._groups[name]
+
+    def now_seconds(self):
+        """The node clock's time, float seconds."""
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def publish(self, name, msg):
+        """Publish ``msg`` on the endpoint ``name`` (thread-safe; used by the cores)."""
+        self._publishers_by_name[name].publish(msg)
+
+    def wire(self, node_key, core, parameters=None):
+        """Create every endpoint and timer of ``node_key`` bound to ``core``'s handlers."""
+        log = self.get_logger()
+        for e in ENDPOINTS[node_key]:
+            if e.kind == "pub":
+                self._publishers_by_name[e.name] = self.create_publisher(
+                    message_type(e.type), e.name, PROFILES[e.qos])
+            elif e.kind == "sub":
+                self._endpoints.append(self.create_subscription(
+                    message_type(e.type), e.name, self._guard_topic(e, getattr(core, e.handler)),
+                    PROFILES[e.qos], callback_group=self.group(e.group)))
+            elif e.kind == "srv":
+                self._endpoints.append(self.create_service(
+                    message_type(e.type), e.name, self._guard_service(e, core),
+                    callback_group=self.group(e.group)))
+            log.debug(f"{e.kind} {e.name} ({e.type}, {e.qos or 'services default'} QoS)")
+        for t in TIMERS[node_key]:
+            rate = float((parameters or {})[t.rate_parameter])
+            handler = getattr(core, t.handler)
+            self._endpoints.append(self.create_timer(
+                1.0 / rate, self._guard_timer(t.name, handler),
+                callback_group=self.group(t.group)))
+        qos = sorted({f"{e.name}: {e.qos}" for e in ENDPOINTS[node_key] if e.qos})
+        log.info("QoS " + "; ".join(qos))
+
+    # ------------------------------------------------------------------ guards
+    def _guard_topic(self, endpoint, handler):
+        def callback(msg):
+            try:
+                handler(msg)
+            except Exception as exc:  # noqa: BLE001 - a callback must never kill the node
+                self.get_logger().error(f"{endpoint.name}: message dropped after an error: "
+                                        f"{exc!r}\n{traceback.format_exc()}")
+        return callback
+
+    def _guard_service(self, endpoint, core):
+        handler = getattr(core, endpoint.handler)
+        needs_now = endpoint.handler == "handle_plan"
+
+        def callback(request, response):
+            try:
+                return handler(request, self.now_seconds()) if needs_now else handler(request)
+            except Exception as exc:  # noqa: BLE001 - a service must always answer
+                self.get_logger().error(f"{endpoint.name}: request failed: {exc!r}\n"
+                                        f"{traceback.format_exc()}")
+                if hasattr(response, "success"):
+                    response.success = False
+                    response.message = f"internal error: {exc!r}"
+                return response
+        return callback
+
+    def _guard_timer(self, name, handler):
+        def callback():
+            try:
+                handler(self.now_seconds())
+            except Exception as exc:  # noqa: BLE001
+                self.get_logger().error(f"timer {name}: {exc!r}\n{traceback.format_exc()}")
+        return callback

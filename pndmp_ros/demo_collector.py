@@ -1,0 +1,76 @@
+"""ROS 2 node ``demo_collector``: demonstrations in, labels, negatives, ``retrain``.
+
+A thin shell over :class:`pndmp_ros._logic.DemoCollectorCore` and a
+:class:`pndmp_core.store.DemoStore` under ``data_dir``: every demonstration and label is
+committed before its callback returns or its service answers. ``retrain`` runs on the
+core's worker thread while the other callbacks keep being served (the retrain service has its
+own callback group on a multi-threaded executor and only waits); the model is saved
+atomically and published on ``model`` (reliable + transient local).
+
+Run: ``ros2 run pndmp demo_collector``.
+"""
+import os
+import sys
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+
+from pndmp_core.store import DemoStore
+
+from ._logic import DemoCollectorCore
+from ._node import CoreNode
+
+__all__ = ["DemoCollector", "main"]
+
+
+class DemoCollector(CoreNode):
+    """Stores demonstrations and rollouts and trains PNDMP from them."""
+
+    def __init__(self, **kwargs):
+        super().__init__("demo_collector", **kwargs)
+        p = self.declare_node_parameters("demo_collector")
+        data_dir = os.path.expanduser(p["data_dir"])
+        model_path = p["model_path"] or os.path.join(data_dir, "model.json")
+        self.store = DemoStore.open_dir(data_dir)
+        self.core = DemoCollectorCore(
+            self.store, model_path=model_path, factory=self.factory, publish=self.publish,
+            frame_id=p["frame_id"], max_poses=p["max_poses"],
+            retrain_on_negative=p["retrain_on_negative"],
+            model_params=dict(n_components=p["n_components"],
+                              negative_weight=p["train_negative_weight"],
+                              random_state=p["random_seed"]),
+            negative_push=p["negative_push"], negative_window=p["negative_window"],
+            mark_timeout=p["mark_timeout"], log=self.get_logger())
+        self.wire("demo_collector", self.core, p)
+        counts = self.store.counts()
+        self.get_logger().info(
+            f"ready: store {self.store.path} holds {counts['total']} demonstrations "
+            f"({counts['positive']} positive, {counts['negative']} negative); model "
+            f"{model_path}")
+
+    def destroy_node(self):
+        """Stop the retrain worker and close the store, then destroy the node."""
+        self.core.shutdown(wait=True)
+        self.store.close()
+        return super().destroy_node()
+
+
+def main(args=None) -> int:
+    """Entry point of ``ros2 run pndmp demo_collector``."""
+    rclpy.init(args=args)
+    node = DemoCollector()
+    executor = MultiThreadedExecutor(num_threads=3)
+    executor.add_node(node)
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,135 @@
+"""Every parameter of every node: name, default, unit, range, description.
+
+The table is plain data (importable without ROS, checked against ``config/pndmp.yaml`` by
+the tests); :func:`declare_parameters` declares a node's parameters from it with a
+``ParameterDescriptor`` each (description with the unit, ``floating_point_range`` /
+``integer_range`` when bounded, ``read_only`` unless the value may change at run time), so
+``ros2 param describe`` shows them all.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Optional
+
+__all__ = ["ParamSpec", "PARAMETERS", "declare_parameters", "describe", "SIM_CAMERA_POSE"]
+
+# world_from_camera of the simulated overhead camera's optical frame (x right, y down,
+# z forward): 0.85 m above the box centre (0.55, 0), looking down, image up = world +x.
+SIM_CAMERA_POSE = (0.0, -1.0, 0.0, 0.55,
+                   -1.0, 0.0, 0.0, 0.0,
+                   0.0, 0.0, -1.0, 0.85,
+                   0.0, 0.0, 0.0, 1.0)
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """One declared parameter.
+
+    ``low``/``high`` bound a number (inclusive); ``read_only`` is False only for parameters
+    that a node applies at run time.
+    """
+
+    name: str
+    default: Any
+    description: str
+    unit: str = ""
+    low: Optional[float] = None
+    high: Optional[float] = None
+    read_only: bool = True
+
+    def text(self):
+        """The descriptor's description: the text, then the unit in brackets."""
+        return f"{self.description} [{self.unit}]" if self.unit else self.description
+
+
+_FRAME = ParamSpec("frame_id", "world", "frame of every path and pose")
+_MAX_POSES = ParamSpec("max_poses", 10000, "paths with more poses are refused", "poses",
+                       2, 10_000_000)
+
+PARAMETERS = {
+    "trajectory_server": (
+        ParamSpec("negative_weight", 0.5,
+                  "lambda at request time (spec 6): how strongly plans avoid the negatives; "
+                  "applied through the lambda path, no retraining; changeable at run time",
+                  "dimensionless", 0.0, 2.0, read_only=False),
+        ParamSpec("duration", 0.0, "plan duration; 0 means the model's (mean of its "
+                                   "positives)", "s", 0.0, 3600.0),
+        ParamSpec("n_points", 0, "poses per plan; 0 means the model's", "poses", 0, 1_000_000),
+        _FRAME,
+        ParamSpec("model_path", "~/.ros/pndmp/model.json",
+                  "model file loaded at start if present (the collector saves here)", "path"),
+    ),
+    "demo_collector": (
+        ParamSpec("data_dir", "~/.ros/pndmp",
+                  "folder of the demonstration store (pndmp.db, SQLite WAL)", "path"),
+        ParamSpec("model_path", "", "where the trained model is saved; empty means "
+                                    "data_dir/model.json", "path"),
+        _FRAME,
+        _MAX_POSES,
+        ParamSpec("retrain_on_negative", False, "retrain in the background after every new "
+                                                "negative", "bool"),
+        ParamSpec("n_components", 4, "Gaussian components of a freshly fitted model",
+                  "components", 1, 64),
+        ParamSpec("train_negative_weight", 0.5, "lambda used in training (top of the lambda "
+                                                "path)", "dimensionless", 0.0, 0.99),
+        ParamSpec("random_seed", 0, "seed of the k-means++ initialisation", "seed", 0,
+                  2**31 - 1),
+        ParamSpec("negative_push", 1.0, "informative negative: displacement into the obstacle "
+                                        "as a fraction of the contact depth", "fraction",
+                  0.0, 100.0),
+        ParamSpec("negative_window", 30, "informative negative: half-width of the smooth "
+                                         "window around a contact", "samples", 1, 100000),
+        ParamSpec("mark_timeout", 5.0, "a mark_negative with no unmarked rollout waits this "
+                                       "long for the next rollout", "s", 0.0, 3600.0),
+    ),
+    "sim_bridge": (
+        _FRAME,
+        ParamSpec("camera_frame", "camera_optical_frame", "frame of the camera images"),
+        ParamSpec("camera_rate", 2.0, "rate of camera frames and joint states", "Hz", 0.1,
+                  60.0),
+        ParamSpec("auto_mark_collisions", False, "publish mark_negative when a rollout "
+                                                 "collides (closes the DAgger loop)", "bool"),
+        ParamSpec("mode", "kinematic", "playback: kinematic (IK, exact contacts) or physics "
+                                       "(position control at 240 Hz)"),
+        ParamSpec("seed", 0, "scene seed (bottle placement)", "seed", 0, 2**31 - 1),
+        ParamSpec("bottle_cell", -1, "grid cell 0-8 of the bottle; -1 means the seed's",
+                  "cell", -1, 8),
+        _MAX_POSES,
+    ),
+    "bottle_detector": (
+        ParamSpec("world_frame", "world", "frame of bottle_pose"),
+        ParamSpec("camera_pose", list(SIM_CAMERA_POSE),
+                  "world_from_camera of the camera optical frame, 16 values row-major "
+                  "(the simulated overhead camera by default)", "m"),
+        ParamSpec("max_skew", 0.02, "largest stamp difference of a paired image and depth "
+                                    "frame", "s", 0.0, 10.0),
+    ),
+}
+
+
+def describe(node_name):
+    """``{name: spec}`` of a node's parameters."""
+    return {s.name: s for s in PARAMETERS[node_name]}
+
+
+def declare_parameters(node, node_name):
+    """Declare ``node_name``'s parameters on an rclpy ``node``; returns ``{name: value}``.
+
+    Values come from the launch/params file when given, else the defaults above.
+    """
+    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+
+    values = {}
+    for spec in PARAMETERS[node_name]:
+        descriptor = ParameterDescriptor(description=spec.text(), read_only=spec.read_only)
+        is_number = isinstance(spec.default, (int, float)) and not isinstance(spec.default,
+                                                                              bool)
+        if is_number and (spec.low is not None or spec.high is not None):
+            if isinstance(spec.default, float):
+                descriptor.floating_point_range = [FloatingPointRange(
+                    from_value=float(spec.low), to_value=float(spec.high), step=0.0)]
+            else:
+                descriptor.integer_range = [IntegerRange(
+                    from_value=int(spec.low), to_value=int(spec.high), step=0)]
+        values[spec.name] = node.declare_parameter(spec.name, spec.default, descriptor).value
+    return values

@@ -1,0 +1,70 @@
+"""ROS 2 node ``sim_bridge``: the PyBullet Panda with the grid box, the bottle and a camera.
+
+A thin shell over :class:`pndmp_ros._logic.SimBridgeNodeCore` and
+:class:`pndmp_sim_bridge.SimBridgeCore`: ``execute`` paths are played back, the rollout is
+published on ``rollouts``, ``rollout_collided`` and ``rollout_contacts`` (and
+``mark_negative`` on a collision when ``auto_mark_collisions`` is true); the camera and
+``/joint_states`` are published at ``camera_rate``. PyBullet is not thread-safe, so every
+callback is in one callback group.
+
+Run: ``ros2 run pndmp sim_bridge``.
+"""
+import sys
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+from ._logic import SimBridgeNodeCore
+from ._node import CoreNode
+
+__all__ = ["SimBridge", "main"]
+
+
+class SimBridge(CoreNode):
+    """Plays paths on the simulated Panda and renders its overhead camera."""
+
+    def __init__(self, **kwargs):
+        super().__init__("sim_bridge", **kwargs)
+        p = self.declare_node_parameters("sim_bridge")
+        from pndmp_sim_bridge import GraspScene, SimBridgeCore
+
+        cell = None if p["bottle_cell"] < 0 else p["bottle_cell"]
+        self.scene = GraspScene(seed=p["seed"], bottle_cell=cell)
+        self.bridge = SimBridgeCore(self.scene)
+        self.core = SimBridgeNodeCore(
+            self.bridge, self.factory, publish=self.publish, frame_id=p["frame_id"],
+            camera_frame=p["camera_frame"], max_poses=p["max_poses"],
+            auto_mark_collisions=p["auto_mark_collisions"], mode=p["mode"],
+            log=self.get_logger())
+        self.wire("sim_bridge", self.core, p)
+        position, yaw = self.scene.bottle_state()
+        self.get_logger().info(
+            f"ready: bottle at ({position[0]:.3f}, {position[1]:.3f}, {position[2]:.3f}) m, "
+            f"yaw {yaw:.3f} rad; camera at {p['camera_rate']:g} Hz; auto_mark_collisions "
+            f"{p['auto_mark_collisions']}")
+
+    def destroy_node(self):
+        """Disconnect PyBullet, then destroy the node."""
+        self.scene.close()
+        return super().destroy_node()
+
+
+def main(args=None) -> int:
+    """Entry point of ``ros2 run pndmp sim_bridge``."""
+    rclpy.init(args=args)
+    node = SimBridge()
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

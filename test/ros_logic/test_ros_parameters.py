@@ -1,0 +1,114 @@
+"""The parameter table, config/pndmp.yaml and the wiring table agree (no ROS needed)."""
+import ast
+import os
+
+import pytest
+from ruamel.yaml import YAML
+
+from pndmp_ros import _logic
+from pndmp_ros._logic.wiring import ENDPOINTS, TIMERS
+from pndmp_ros.parameters import PARAMETERS, SIM_CAMERA_POSE, describe
+
+ROOT = os.path.join(os.path.dirname(__file__), "..", "..")
+CORES = {"trajectory_server": _logic.TrajectoryServerCore,
+         "demo_collector": _logic.DemoCollectorCore,
+         "sim_bridge": _logic.SimBridgeNodeCore,
+         "bottle_detector": _logic.BottleDetectorCore}
+
+
+def _yaml():
+    with open(os.path.join(ROOT, "config", "pndmp.yaml"), encoding="utf-8") as fh:
+        return YAML(typ="safe").load(fh)
+
+
+def test_config_file_has_every_parameter_with_the_declared_default():
+    data = _yaml()
+    assert set(data) == {f"/**/{node}" for node in PARAMETERS}
+    for node, specs in PARAMETERS.items():
+        values = data[f"/**/{node}"]["ros__parameters"]
+        assert set(values) == {s.name for s in specs}, node
+        for s in specs:
+            assert values[s.name] == s.default, (node, s.name)
+            # the YAML type is the declared type (an int where a float is declared would
+            # make the ROS declaration fail with a type mismatch)
+            assert type(values[s.name]) is type(s.default), (node, s.name)
+            if isinstance(s.default, list):
+                assert all(type(v) is type(s.default[0]) for v in values[s.name])
+
+
+def test_defaults_are_inside_their_ranges_and_descriptions_have_units():
+    for node, specs in PARAMETERS.items():
+        for s in specs:
+            if s.low is not None:
+                assert s.low <= s.default <= s.high, (node, s.name)
+            assert s.description and s.text().startswith(s.description)
+    assert describe("trajectory_server")["negative_weight"].read_only is False
+    assert all(s.read_only for n, specs in PARAMETERS.items() for s in specs
+               if s.name != "negative_weight")
+
+
+def test_camera_pose_is_a_rigid_transform_of_the_simulated_camera():
+    from pndmp_ros._logic.bottle_detector import check_pose_matrix
+
+    m = check_pose_matrix(SIM_CAMERA_POSE)
+    # optical z (forward) points straight down from 0.85 m above the box centre
+    assert list(m[:3, 2]) == [0.0, 0.0, -1.0] and list(m[:3, 3]) == [0.55, 0.0, 0.85]
+
+
+def test_camera_pose_matches_the_simulated_camera():
+    import numpy as np
+
+    from pndmp_sim_bridge import GraspScene, SimBridgeCore
+
+    with GraspScene(seed=0) as scene:
+        model = SimBridgeCore(scene).camera.model
+        np.testing.assert_allclose(model.world_from_camera,
+                                   np.reshape(SIM_CAMERA_POSE, (4, 4)), atol=1e-6)
+
+
+def test_every_handler_exists_and_every_qos_is_known():
+    for node, endpoints in ENDPOINTS.items():
+        core = CORES[node]
+        for e in endpoints:
+            assert e.kind in ("pub", "sub", "srv")
+            if e.kind in ("sub", "srv"):
+                assert callable(getattr(core, e.handler, None)), (node, e.handler)
+            if e.kind in ("pub", "sub"):
+                assert e.qos in ("PATH", "MODEL", "EVENT", "SENSOR"), (node, e.name)
+            assert e.type.count("/") == 2
+        for t in TIMERS[node]:
+            assert callable(getattr(core, t.handler, None))
+            assert t.rate_parameter in describe(node)
+
+
+def test_publishers_and_subscribers_match_across_nodes():
+    """Every topic a node subscribes is published by some node with the same type and QoS,
+    except the operator's topics (demonstrations, mark_negative from a person)."""
+    pubs = {(e.name, e.type, e.qos) for es in ENDPOINTS.values() for e in es if e.kind == "pub"}
+    external = {"demonstrations", "execute"}
+    for node, endpoints in ENDPOINTS.items():
+        for e in endpoints:
+            if e.kind == "sub" and e.name not in external:
+                assert (e.name, e.type, e.qos) in pubs, (node, e.name)
+
+
+@pytest.mark.parametrize("name", ["pndmp.launch.py", "sim.launch.py"])
+def test_launch_files_declare_the_issue_arguments(name):
+    with open(os.path.join(ROOT, "launch", name), encoding="utf-8") as fh:
+        tree = ast.parse(fh.read())
+    declared = {node.args[0].value for node in ast.walk(tree)
+                if isinstance(node, ast.Call) and getattr(node.func, "id", "")
+                == "DeclareLaunchArgument"}
+    assert {"namespace", "data_dir", "params_file"} <= declared
+    executables = {kw.value.value for node in ast.walk(tree) if isinstance(node, ast.Call)
+                   for kw in node.keywords if kw.arg == "executable"}
+    expected = {"trajectory_server", "demo_collector"} if name == "pndmp.launch.py" else {
+        "sim_bridge", "bottle_detector"}
+    assert executables == expected
+
+
+def test_sim_launch_turns_auto_mark_collisions_on():
+    with open(os.path.join(ROOT, "launch", "sim.launch.py"), encoding="utf-8") as fh:
+        text = fh.read()
+    assert '"auto_mark_collisions": True' in text
+    assert "pndmp.launch.py" in text
