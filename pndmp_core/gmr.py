@@ -166,7 +166,10 @@ class GMRConditioner:
         log_h, diff = self._log_resp(X_in)
         h = np.exp(log_h)                                              # (K, n)
         # conditional means m_k(x) = mu_k^O + coef_k (x - mu_k^I), shape (K, n, n_out)
-        cond_means = np.matmul(diff, self.coef.transpose(0, 2, 1))
+        if self.n_inputs == 1:   # a broadcast: batched matmuls with inner size 1 are slow
+            cond_means = diff * self.coef[:, None, :, 0]
+        else:
+            cond_means = np.matmul(diff, self.coef.transpose(0, 2, 1))
         cond_means += self.means_out[:, None, :]
         hm = h[:, :, None] * cond_means
         mean = hm.sum(axis=0)                                          # (n, n_out)
