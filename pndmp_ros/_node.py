@@ -23,7 +23,7 @@ __all__ = ["CoreNode", "rclpy_factory", "message_type"]
 
 
 def message_type(name):
-    """The rclpy class of ``"pkg/msg/Name"``, ``"pkg/srv/Name"`` or ``"pkg/srv/Name_Request"``.
+    """Return the rclpy class of ``"pkg/msg/Name"``, ``"pkg/srv/Name"`` or ``..._Request``.
 
     (What ``rosidl_runtime_py.utilities.get_message`` does: import ``pkg.msg``, take
     ``Name``.)
@@ -39,7 +39,7 @@ def message_type(name):
 
 
 def rclpy_factory():
-    """A :class:`MessageFactory` over the rclpy message classes."""
+    """Make a :class:`MessageFactory` over the rclpy message classes."""
     return MessageFactory(message_type, sequences="array")
 
 
@@ -59,13 +59,13 @@ class CoreNode(Node):
         return declare_parameters(self, node_key)
 
     def group(self, name):
-        """The callback group ``name`` (created on first use)."""
+        """Return the callback group ``name`` (created on first use)."""
         if name not in self._groups:
             self._groups[name] = MutuallyExclusiveCallbackGroup()
         return self._groups[name]
 
     def now_seconds(self):
-        """The node clock's time, float seconds."""
+        """Return the node clock's time, float seconds."""
         return self.get_clock().now().nanoseconds * 1e-9
 
     def publish(self, name, msg):

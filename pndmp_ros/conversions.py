@@ -69,7 +69,7 @@ class MessageFactory:
 
     @classmethod
     def from_typestore(cls, typestore, aliases=None):
-        """A factory over a ``rosbags`` typestore (e.g. ``Stores.ROS2_JAZZY``)."""
+        """Make a factory over a ``rosbags`` typestore (e.g. ``Stores.ROS2_JAZZY``)."""
         aliases = dict(aliases or {})
 
         def lookup(name):
@@ -78,18 +78,18 @@ class MessageFactory:
         return cls(lookup, sequences="numpy")
 
     def cls(self, name, /):
-        """The class of message type ``name``."""
+        """Return the class of message type ``name``."""
         c = self._cache.get(name)
         if c is None:
             c = self._cache[name] = self._lookup(name)
         return c
 
     def make(self, type_name, /, **fields):
-        """An instance of ``type_name`` with ``fields`` (give every field)."""
+        """Make an instance of ``type_name`` with ``fields`` (give every field)."""
         return self.cls(type_name)(**fields)
 
     def uint8_seq(self, a):
-        """A ``uint8[]`` field value from an array (any shape, made contiguous)."""
+        """Make a ``uint8[]`` field value from an array (any shape, made contiguous)."""
         a = np.ascontiguousarray(a, dtype=np.uint8).reshape(-1)
         if self.sequences == "numpy":
             return a
@@ -100,7 +100,7 @@ class MessageFactory:
         return out
 
     def float64_seq(self, a):
-        """A ``float64[]`` field value from a 1-D array."""
+        """Make a ``float64[]`` field value from a 1-D array."""
         a = np.ascontiguousarray(a, dtype=np.float64).reshape(-1)
         if self.sequences == "numpy":
             return a
@@ -111,7 +111,7 @@ class MessageFactory:
         return out
 
     def float64_fixed(self, a, size):
-        """A fixed-size ``float64[size]`` field value (numpy for both kinds)."""
+        """Make a fixed-size ``float64[size]`` field value (numpy for both kinds)."""
         a = np.ascontiguousarray(a, dtype=np.float64).reshape(-1)
         if a.shape != (size,):
             raise ValueError(f"array field must have {size} values, got {a.shape[0]}.")
@@ -181,7 +181,7 @@ def _quat_to_matrix(q):
 
 
 def quaternion_from_x_axis(direction, roll=0.0):
-    """Unit quaternion whose x axis is ``direction``, then rolled by ``roll`` rad about it.
+    """Return the unit quaternion with x axis ``direction``, rolled by ``roll`` rad about it.
 
     The zero-roll rotation is the shortest arc from +x to ``direction``.
     """
@@ -332,7 +332,7 @@ def arrays_to_path(factory, times, positions, *, frame_id, stamp, orientations=N
 # --------------------------------------------------------------------------- images
 
 def _buffer(data):
-    """A numpy view of a message's byte buffer (bytes, array.array, numpy, list)."""
+    """Return a numpy view of a message's byte buffer (bytes, array.array, numpy, list)."""
     if isinstance(data, np.ndarray):
         return data.astype(np.uint8, copy=False).reshape(-1)
     try:
@@ -367,7 +367,7 @@ def image_to_array(msg):
 
 
 def array_to_image(factory, array, encoding, *, frame_id, stamp):
-    """ndarray -> ``sensor_msgs/Image`` (little-endian, no row padding)."""
+    """Convert an ndarray to ``sensor_msgs/Image`` (little-endian, no row padding)."""
     if encoding not in IMAGE_ENCODINGS:
         raise ValueError(f"image encoding must be one of {', '.join(IMAGE_ENCODINGS)}, got "
                          f"{encoding!r}.")
@@ -395,7 +395,7 @@ def camera_info_to_intrinsics(msg):
 
 
 def camera_model_from_info(msg, world_from_camera):
-    """A :class:`pndmp_core.perception.CameraModel` from CameraInfo and the camera pose."""
+    """Make a :class:`pndmp_core.perception.CameraModel` from CameraInfo and the camera pose."""
     from pndmp_core.perception import CameraModel
 
     return CameraModel(world_from_camera=np.asarray(world_from_camera, dtype=float),

@@ -36,9 +36,9 @@ class DemoCollector(CoreNode):
             self.store, model_path=model_path, factory=self.factory, publish=self.publish,
             frame_id=p["frame_id"], max_poses=p["max_poses"],
             retrain_on_negative=p["retrain_on_negative"],
-            model_params=dict(n_components=p["n_components"],
-                              negative_weight=p["train_negative_weight"],
-                              random_state=p["random_seed"]),
+            model_params={"n_components": p["n_components"],
+                          "negative_weight": p["train_negative_weight"],
+                          "random_state": p["random_seed"]},
             negative_push=p["negative_push"], negative_window=p["negative_window"],
             mark_timeout=p["mark_timeout"], log=self.get_logger())
         self.wire("demo_collector", self.core, p)

@@ -38,7 +38,7 @@ class ParamSpec:
     read_only: bool = True
 
     def text(self):
-        """The descriptor's description: the text, then the unit in brackets."""
+        """Return the descriptor's description: the text, then the unit in brackets."""
         return f"{self.description} [{self.unit}]" if self.unit else self.description
 
 

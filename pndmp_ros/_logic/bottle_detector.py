@@ -20,7 +20,7 @@ _log = logging.getLogger(__name__)
 
 
 def check_pose_matrix(values, name="camera_pose"):
-    """A 4 x 4 rigid transform from 16 row-major values; ValueError otherwise."""
+    """Return the 4 x 4 rigid transform of 16 row-major values; ValueError otherwise."""
     m = np.asarray(values, dtype=float)
     if m.size != 16:
         raise ValueError(f"{name} must have 16 values (a row-major 4 x 4), got {m.size}.")

@@ -229,7 +229,7 @@ class DemoCollectorCore:
 
     # ------------------------------------------------------------------ training
     def negative_of(self, demo):
-        """The negative demonstration a stored one stands for (spec 7).
+        """Return the negative demonstration a stored one stands for (spec 7).
 
         A rollout with contacts becomes its informative negative; anything else is used as it
         is. Returns an array (n, D) or a ``(times, positions)`` tuple.

@@ -108,5 +108,5 @@ TIMERS = {
 
 
 def endpoints_of(node, kind=None):
-    """The endpoints of ``node``, optionally of one ``kind``."""
+    """Return the endpoints of ``node``, optionally of one ``kind``."""
     return tuple(e for e in ENDPOINTS[node] if kind is None or e.kind == kind)
