@@ -234,7 +234,7 @@ class PathArrays:
 
     @property
     def times(self):
-        """Times from the first pose, seconds, or None when all poses share one stamp."""
+        """Return the times from the first pose (s), or None when all poses share one stamp."""
         if len(self.stamps) == 0 or np.all(self.stamps == self.stamps[0]):
             return None
         return self.stamps - self.stamps[0]
