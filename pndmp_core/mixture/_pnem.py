@@ -18,7 +18,7 @@ import numbers
 import numpy as np
 
 from .._validation import check_option, check_scalar
-from ._base import _BaseMixture, _evaluate, check_given_parameters
+from ._base import MIN_STEP, _BaseMixture, _blend, _evaluate, check_given_parameters
 from ._gaussian import precision_cholesky
 from ._match import match_components
 from ._mstep import estimate_signed_parameters, project_into_trust_region
@@ -59,8 +59,11 @@ class PNGaussianMixture(_BaseMixture):
         active when ``negative_weight > 0`` and negatives exist.
     negative_weighting : {"posterior", "density"}, default="posterior"
         Weights of the negatives in the M-step: E-step posteriors, or the MM variant's
-        density weights ``pi_k N_k(v) / p_old(v)`` (up to ``MM_INNER_ITER`` signed updates
-        per iteration, each accepted only if the minorising surrogate increases).
+        density weights ``pi_k N_k(v) / p_old(v)``: up to ``MM_INNER_ITER`` signed updates
+        per iteration with the weights recomputed at the current parameters, each
+        backtracked (beta = 1/2, ..., 2^-30) until the minoriser
+        ``H = mean log p(u) - lambda mean p(v) / p_old(v)`` of L increases; if the first one
+        cannot be, the plain signed step goes to the outer line search on L.
     reg : float, default=1e-6
         Eigenvalue floor (standardised units, or data units with ``standardize=False``).
     reg_mode : {"clip", "add"}, default="clip"
@@ -263,11 +266,18 @@ class PNGaussianMixture(_BaseMixture):
             dens = np.exp(cur.weighted_v - log_p_old[:, None])
             params = self._signed_step(U, V, negative_weight, np.exp(cur.log_resp_u), dens,
                                        cur.params, context)
-            cand = _evaluate(U, V, params, negative_weight)
-            value = surrogate(cand)
             if first is None:
                 first = params
-            if value < best or not np.isfinite(value):
+            # backtrack on the surrogate: theta_cur + beta (theta_new - theta_cur)
+            beta, cand = 1.0, _evaluate(U, V, params, negative_weight)
+            value = surrogate(cand)
+            while not (np.isfinite(value) and value >= best):
+                beta *= 0.5
+                if beta < MIN_STEP:
+                    break
+                cand = _evaluate(U, V, _blend(cur.params, params, beta), negative_weight)
+                value = surrogate(cand)
+            if not (np.isfinite(value) and value >= best):
                 break
             improved = value - best
             cur, best = cand, value
