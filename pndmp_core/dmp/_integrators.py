@@ -27,12 +27,19 @@ state:
   First order.
 
 :func:`propagate` runs the recurrence for a uniform step with ``scipy.signal.lfilter``: by
-Cayley-Hamilton, every state component obeys the scalar second-order recurrence
-:math:`z_{k+2} = \operatorname{tr}\Phi\, z_{k+1} - \det\Phi\, z_k + r_k` with
-:math:`r_k = b_{k+1} + (\Phi - \operatorname{tr}\Phi\, I) b_k`, :math:`b_k = P a_k + Q a_{k+1}`,
-started from :math:`z_0` and :math:`z_1 = \Phi z_0 + b_0`; one ``lfilter`` call filters all
-2 x n_dims components in C. Its round-off relative to the plain matrix recurrence
-(:func:`propagate_loop`) grows like :math:`\epsilon / (D h)^2`, about 1e-14 at 200 steps.
+Cayley-Hamilton (:math:`\Phi^2 = \operatorname{tr}\Phi\,\Phi - \det\Phi\, I`), each state
+component :math:`i` obeys the scalar ARMA(2, 2) recurrence
+
+.. math:: z_{k+2} = \operatorname{tr}\Phi\, z_{k+1} - \det\Phi\, z_k
+          + c_{0} a_k + c_{1} a_{k+1} + c_{2} a_{k+2},
+
+:math:`(c_0, c_1, c_2)_i` the i-th components of :math:`(M P, P + M Q, Q)`,
+:math:`M = \Phi - \operatorname{tr}\Phi\, I`, started from :math:`z_0` and
+:math:`z_1 = \Phi z_0 + P a_0 + Q a_1`. Two ``lfilter`` calls (position error and velocity)
+filter all n_dims columns in C. The filter coefficients are cached with the discretisation.
+Its round-off relative to the plain matrix recurrence (:func:`propagate_loop`) grows like
+:math:`\epsilon / (D h)^2` (perturbing the coefficients of a double pole), about 1e-14 at 200
+steps.
 """
 from __future__ import annotations
 
@@ -88,11 +95,16 @@ def _check_method(method):
 
 
 @functools.lru_cache(maxsize=256)
-def _discretise_cached(method, stiffness, damping, h):
+def _discretise_full(method, stiffness, damping, h):
     phi, p, q = INTEGRATORS[method](stiffness, damping, h)
-    for a in (phi, p, q):
+    num, den = _arma(phi, p, q)
+    for a in (phi, p, q, num, den):
         a.setflags(write=False)
-    return phi, p, q
+    return phi, p, q, (num, den)
+
+
+def _discretise_cached(method, stiffness, damping, h):
+    return _discretise_full(method, stiffness, damping, h)[:3]
 
 
 def discretise(method, stiffness, damping, h):
@@ -121,7 +133,17 @@ def discretise(method, stiffness, damping, h):
     return _discretise_cached(method, float(stiffness), float(damping), float(h))
 
 
-def propagate(phi, p, q, z0, a):
+def _arma(phi, p, q):
+    """Numerators and denominator of the per-component recurrences (see the module notes)."""
+    tr = phi[0, 0] + phi[1, 1]
+    det = phi[0, 0] * phi[1, 1] - phi[0, 1] * phi[1, 0]
+    m = phi - tr * np.eye(2)
+    # z_{k+2} = tr z_{k+1} - det z_k + c0 a_k + c1 a_{k+1} + c2 a_{k+2}, per component.
+    c = np.stack([m @ p, p + m @ q, q], axis=1)                    # (2 components, 3)
+    return c[:, ::-1].copy(), np.array([1.0, -tr, det])
+
+
+def propagate(phi, p, q, z0, a, arma=None):
     r"""Run :math:`z_{k+1} = \Phi z_k + P a_k + Q a_{k+1}` for all dimensions at once.
 
     Parameters
@@ -132,6 +154,8 @@ def propagate(phi, p, q, z0, a):
         Initial state :math:`(e_0, y'_0)`.
     a : ndarray of shape (n_steps, n_dims)
         Input samples, n_steps >= 1.
+    arma : tuple, optional
+        The precomputed ``_arma(phi, p, q)`` (the cache holds it).
 
     Returns
     -------
@@ -143,16 +167,18 @@ def propagate(phi, p, q, z0, a):
     z[0] = z0
     if n == 1:
         return z
-    b = p[None, :, None] * a[:-1, None, :] + q[None, :, None] * a[1:, None, :]
-    z[1] = phi @ z0 + b[0]
+    z1 = phi @ z0 + p[:, None] * a[0] + q[:, None] * a[1]
+    z[1] = z1
     if n == 2:
         return z
-    tr = phi[0, 0] + phi[1, 1]
-    det = phi[0, 0] * phi[1, 1] - phi[0, 1] * phi[1, 0]
-    r = b[1:] + np.einsum("ij,kjd->kid", phi - tr * np.eye(2), b[:-1])
-    zi = np.stack([tr * z[1] - det * z[0], -det * z[1]]).reshape(2, 2 * n_dims)
-    out, _ = lfilter([1.0], [1.0, -tr, det], r.reshape(n - 2, 2 * n_dims), axis=0, zi=zi)
-    z[2:] = out.reshape(n - 2, 2, n_dims)
+    num, den = _arma(phi, p, q) if arma is None else arma
+    zi = np.empty((2, n_dims))
+    for i in range(2):                                  # the two state components
+        b0, b1, b2 = num[i]
+        # Direct form II transposed state after the "past" samples k = 0, 1.
+        zi[0] = b1 * a[1] + b2 * a[0] - den[1] * z1[i] - den[2] * z0[i]
+        zi[1] = b2 * a[1] - den[2] * z1[i]
+        z[2:, i], _ = lfilter(num[i], den, a[2:], axis=0, zi=zi)
     return z
 
 
@@ -168,6 +194,15 @@ def propagate_loop(phi, p, q, z0, a):
 
 def _runs(steps):
     """Start/stop indices of the maximal runs of equal steps (within _STEP_RTOL)."""
+    n = steps.shape[0]
+    if n == 1:
+        return [(0, 1)]
+    body = steps[:-1]
+    lo, hi = body.min(), body.max()
+    if hi - lo <= _STEP_RTOL * hi:                       # uniform, but maybe a short last step
+        if abs(steps[-1] - hi) <= _STEP_RTOL * hi:
+            return [(0, n)]
+        return [(0, n - 1), (n - 1, n)]
     change = np.abs(np.diff(steps)) > _STEP_RTOL * np.maximum(steps[1:], steps[:-1])
     edges = np.concatenate([[0], np.flatnonzero(change) + 1, [steps.shape[0]]])
     return list(zip(edges[:-1], edges[1:]))
@@ -203,6 +238,6 @@ def integrate(x, a, z0, stiffness, damping, method="foh"):
     steps = np.diff(x)
     for i, j in _runs(steps):
         h = (x[j] - x[i]) / (j - i)
-        phi, p, q = _discretise_cached(method, float(stiffness), float(damping), float(h))
-        z[i:j + 1] = propagate(phi, p, q, z[i], a[i:j + 1])
+        phi, p, q, arma = _discretise_full(method, float(stiffness), float(damping), float(h))
+        z[i:j + 1] = propagate(phi, p, q, z[i], a[i:j + 1], arma)
     return z

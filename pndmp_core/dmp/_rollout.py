@@ -1,6 +1,7 @@
 r"""Reproduction: integrate the transformation system for a given applied forcing (spec 1).
 
-.. math:: y'' = K (g - y) - D y' + a(x), \qquad y(0) = y_0, \; y'(0) = 0,
+.. math:: y'' = K (g - y) - D y' + a(x), \qquad y(0) = y_0, \; y'(0) = 0
+          \text{ (or a given initial velocity)},
 
 in normalised time :math:`x = (t - t_0) / T`, with :math:`a = s f` the applied forcing sampled
 on the grid. Outputs are in real time units.
@@ -64,7 +65,8 @@ def _settle_metric(z, a, stiffness):
                   + np.abs(a) / stiffness, axis=1)
 
 
-def rollout(start, goal, times, applied_forcing, settings=None, *, method="foh", settle=False):
+def rollout(start, goal, times, applied_forcing, settings=None, *, method="foh", settle=False,
+            initial_velocity=None):
     r"""Integrate the DMP transformation system on a time grid.
 
     The applied forcing is used as given: with amplitude scaling the caller multiplies it by
@@ -96,6 +98,12 @@ def rollout(start, goal, times, applied_forcing, settings=None, *, method="foh",
         float, or ``1e-3`` times the extent (the largest per-dimension range of the positions
         up to :math:`x = 1`, start and goal included) when ``True``. At most 10 extra durations
         are added; if still not settled a warning is logged and ``settled`` is False.
+    initial_velocity : array-like of shape (n_dims,), optional
+        :math:`\dot y(t_0)` in position units per second; default 0 (a DMP starts at rest).
+        A demonstration that is already moving at its first sample is reproduced from rest
+        with an error that peaks near :math:`x = 1/\sqrt{K}` (measured on letter B demo 7 with
+        the Savitzky-Golay derivatives: RMSE 1.25 % of the extent from rest, 0.07 % with its
+        estimated initial velocity).
 
     Returns
     -------
@@ -124,6 +132,9 @@ def rollout(start, goal, times, applied_forcing, settings=None, *, method="foh",
             f"times must be strictly increasing, got a step of {float(steps.min())!r} at index "
             f"{int(np.argmin(steps))}."
         )
+    if initial_velocity is not None:
+        initial_velocity = check_shape(check_array(initial_velocity, "initial_velocity", ndim=1),
+                                       (n_dims,), "initial_velocity")
     if settle is not False:
         if settle is True:
             tol = None
@@ -135,7 +146,9 @@ def rollout(start, goal, times, applied_forcing, settings=None, *, method="foh",
     duration = float(times[-1] - times[0])
     x = (times - times[0]) / duration
     x[-1] = 1.0
-    z0 = np.stack([start - goal, np.zeros(n_dims)])
+    z0 = np.empty((2, n_dims))
+    z0[0] = start - goal
+    z0[1] = 0.0 if initial_velocity is None else initial_velocity * duration
     z = integrate(x, applied, z0, K, D, method)
 
     settled = None

@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings as hsettings, strategies as st
 from numpy.testing import assert_allclose
 
-from pndmp_core.dmp import (DMPSettings, amplitude_factors, discretise, extract_forcing,
-                            rollout, time_grid)
+from pndmp_core.dmp import (DMPSettings, amplitude_factors, differentiate, discretise,
+                            extract_forcing, rollout, time_grid)
 
 LETTERS = os.path.join(os.path.dirname(__file__), "..", "..", "..", "shared", "data",
                        "2Dletters")
@@ -40,6 +40,21 @@ def test_reproduces_demonstration_with_its_own_forcing(make, method):
     settings = DMPSettings()
     fs = extract_forcing(times, pos, settings)
     r = rollout(fs.start, fs.goal, times, fs.applied, settings, method=method)
+    rmse = np.sqrt(np.mean((r.position - pos) ** 2))
+    assert rmse < 0.01 * _extent(pos)
+
+
+def test_moving_start_is_reproduced_with_its_initial_velocity():
+    # Letter B demo 7 is already moving at its first sample: from rest the reproduction is off
+    # near x = 1/sqrt(K); with the estimated initial velocity it is accurate.
+    pos = np.load(os.path.join(LETTERS, "B.npz"))["pos"][7].T
+    times = np.arange(pos.shape[0]) * 0.01
+    settings = DMPSettings()
+    fs = extract_forcing(times, pos, settings)
+    d1, _ = differentiate(fs.x, pos, settings)
+    v0 = d1[0] / fs.duration
+    r = rollout(fs.start, fs.goal, times, fs.applied, settings, initial_velocity=v0)
+    assert_allclose(r.velocity[0], v0, rtol=1e-13)
     rmse = np.sqrt(np.mean((r.position - pos) ** 2))
     assert rmse < 0.01 * _extent(pos)
 
@@ -104,6 +119,16 @@ def test_zero_forcing_matches_critically_damped_closed_form():
     de = e0 * (-64.0 * x * np.exp(-8.0 * x))[:, None]
     assert_allclose(r.position - [0.0, 1.0], e, rtol=1e-12, atol=1e-14)
     assert_allclose(r.velocity * 2.0, de, rtol=1e-12, atol=1e-13)
+
+
+def test_initial_velocity_matches_closed_form():
+    # e(x) = (e0 + (v0 + w e0) x) exp(-w x) with v0 = T * initial velocity (normalised).
+    times = time_grid(0.5, n_points=41)
+    r = rollout([2.0], [0.0], times, np.zeros((41, 1)), initial_velocity=[3.0])
+    x = times / 0.5
+    w, e0, v0 = 10.0, 2.0, 3.0 * 0.5
+    assert_allclose(r.position[:, 0], (e0 + (v0 + w * e0) * x) * np.exp(-w * x), rtol=1e-12,
+                    atol=1e-14)
 
 
 def test_real_time_units_scale_with_duration():
@@ -218,6 +243,7 @@ def grid():
     ("rows", ValueError, "applied_forcing must have shape (10, 2), got (9, 2)."),
     ("settle", ValueError, "settle must be in (0, inf), got -1.0."),
     ("settings", TypeError, "settings must be a DMPSettings, got float."),
+    ("velocity", ValueError, "initial_velocity must have shape (2,), got (3,)."),
 ])
 def test_errors(grid, case, exc, msg):
     start, goal = np.zeros(2), np.ones(2)
@@ -245,6 +271,8 @@ def test_errors(grid, case, exc, msg):
         kwargs["settle"] = -1.0
     elif case == "settings":
         kwargs["settings"] = 1.0
+    elif case == "velocity":
+        kwargs["initial_velocity"] = np.zeros(3)
     with pytest.raises(exc, match=re.escape(msg)):
         rollout(start, goal, times, applied, **kwargs)
 
