@@ -36,7 +36,7 @@ setup(
             "flake8>=6.0",
             "tqdm>=4.60",
         ],
-        "bench": ["scikit-learn>=1.3", "gmr>=1.6", "movement-primitives>=0.7"],
+        "bench": ["scikit-learn>=1.3", "gmr>=1.6", "movement-primitives>=0.7", "pytransform3d>=3.0"],
     },
     zip_safe=True,
     maintainer="pndmp developers",

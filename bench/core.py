@@ -146,11 +146,38 @@ def rows_gmr(quick=False):
     return rows
 
 
-# --------------------------------------------------------------------------- DMP (to add)
+# --------------------------------------------------------------------------- DMP generate
 def rows_generate(quick=False):
-    """Placeholder for the PNDMP ``generate`` row (200-point 3D generate vs movement_primitives'
-    DMP open-loop rollout). Return a list of Row; empty until the DMP module exists."""
-    return []
+    """A 200-point 3-D ``PNDMP.generate`` vs movement_primitives' DMP open-loop rollout.
+
+    Both learn the same three 3-D demonstrations; ours includes GMR of the forcing term at
+    every step (K = 10), its covariance, and the first-order-hold rollout; the reference is
+    ``DMP.open_loop()`` with its default step function after ``imitate`` (RBF weights).
+    """
+    from movement_primitives.dmp import DMP
+
+    from pndmp_core import PNDMP
+
+    x = np.linspace(0.0, 1.0, 200)
+    rng = np.random.default_rng(0)
+    demos = [np.stack([np.sin(np.pi * x) + 0.05 * rng.normal(), x, x ** 2], axis=1)
+             for _ in range(3)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        model = PNDMP(n_components=10, random_state=0).fit(demos, dt=1.0 / 199)
+    start, goal = np.zeros(3), np.ones(3)
+    ref = DMP(n_dims=3, execution_time=1.0, dt=1.0 / 199, n_weights_per_dim=10)
+    ref.imitate(x, demos[0])
+    ref.configure(start_y=start, goal_y=goal)
+    repeats = 20 if quick else 200
+    t_ref = _median_time(ref.open_loop, max(5, repeats // 10))
+    rows = []
+    for settle, note in ((False, "stops at x = 1"), (True, "settles past x = 1 (default)")):
+        t = _median_time(lambda: model.generate(start, goal, settle=settle), repeats)
+        n = len(model.generate(start, goal, settle=settle).t)
+        rows.append(Row(f"PNDMP.generate 3-D, 200 steps -> {n} samples", t, t_ref,
+                        "movement_primitives DMP.open_loop", note))
+    return rows
 
 
 ROWS = [rows_mixture, rows_gmr, rows_generate]
