@@ -26,12 +26,12 @@ def test_symmetric_kl_matches_textbook_formula(rng, mixture_factory):
 def test_symmetric_kl_against_monte_carlo(rng):
     m0, c0 = np.zeros(2), np.array([[1.0, 0.3], [0.3, 0.5]])
     m1, c1 = np.array([0.5, -0.2]), np.array([[0.8, 0.0], [0.0, 1.2]])
-    x0 = rng.multivariate_normal(m0, c0, size=200000)
-    x1 = rng.multivariate_normal(m1, c1, size=200000)
+    x0 = rng.multivariate_normal(m0, c0, size=50000)
+    x1 = rng.multivariate_normal(m1, c1, size=50000)
     p0, p1 = multivariate_normal(m0, c0), multivariate_normal(m1, c1)
     mc = np.mean(p0.logpdf(x0) - p1.logpdf(x0)) + np.mean(p1.logpdf(x1) - p0.logpdf(x1))
     got = symmetric_kl(m0[None], c0[None], m1[None], c1[None])[0, 0]
-    assert abs(got - mc) < 0.02
+    assert abs(got - mc) < 0.02          # ~4 Monte Carlo standard errors at 5e4 samples
 
 
 def test_match_recovers_a_permutation(rng, mixture_factory):

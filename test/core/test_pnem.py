@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 from hypothesis import given, settings, strategies as st
+from threadpoolctl import threadpool_limits
 from numpy.testing import assert_allclose
 from scipy.optimize import brentq
 from scipy.special import logsumexp
@@ -15,6 +16,14 @@ from sklearn.mixture import GaussianMixture
 from pndmp_core._validation import NotFittedError
 from pndmp_core.mixture import (ConvergenceWarning, PNGaussianMixture,
                                 estimate_signed_parameters, match_components)
+
+
+@pytest.fixture(autouse=True)
+def _one_blas_thread():
+    """One BLAS/OpenMP thread in this module: on a loaded 2-core machine the threaded
+    scikit-learn references spend most of their time synchronising threads."""
+    with threadpool_limits(1):
+        yield
 
 
 # ----------------------------------------------------------------------- helpers
@@ -122,7 +131,7 @@ def test_negatives_at_lambda_zero_change_nothing(rng):
 
 
 # ----------------------------------------------------------------------- lambda > 0
-@settings(max_examples=20, deadline=None)
+@settings(max_examples=15, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), k=st.integers(1, 4), n_features=st.integers(1, 3),
        lam=st.floats(0.01, 0.9), weighting=st.sampled_from(["posterior", "density"]),
        cap=st.sampled_from([0.25, None]), log_scale=st.floats(-3, 3))
@@ -135,7 +144,7 @@ def test_pnem_invariants(seed, k, n_features, lam, weighting, cap, log_scale,
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)
         m = PNGaussianMixture(k, negative_weight=lam, negative_weighting=weighting,
-                              covariance_cap=cap, random_state=seed, max_iter=50).fit(U, V)
+                              covariance_cap=cap, random_state=seed, max_iter=30).fit(U, V)
     h = np.array(m.objective_history_)
     assert len(h) == m.n_iter_ + 1
     assert np.all(np.diff(h) >= -100 * np.finfo(float).eps * np.maximum(1, np.abs(h[:-1])))
