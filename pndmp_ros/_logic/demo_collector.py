@@ -249,7 +249,27 @@ class DemoCollectorCore:
         negative = informative_negative(planned, contacts, push=self.negative_push,
                                         window=self.negative_window,
                                         executed=executed if use_plan else None)
-        return negative if times is None else (times, negative)
+        if times is None:
+            return negative
+        return self._cut_settling_tail(times, negative)
+
+    def _cut_settling_tail(self, times, positions):
+        """Keep a negative up to the model's duration (x = 1): past it a plan only settles.
+
+        PNDMP plans continue past ``x = 1`` until they settle on the goal; that tail is
+        executed but is not part of the motion's shape, and a negative extracted over a longer
+        duration would put its forces at the wrong phases (``pndmp_core.dagger`` cuts at
+        ``Trajectory.end_index`` the same way). The plan's ``x = 1`` is the model's duration
+        when the trajectory server's ``duration`` parameter is 0 (its default).
+        """
+        trained = self._trained
+        if trained is None:
+            return (times, positions)
+        duration = float(trained[0].duration_)
+        keep = int(np.searchsorted(times, duration * (1 + 1e-9), side="right"))
+        if keep >= len(times) or keep < 2:
+            return (times, positions)
+        return (times[:keep], positions[:keep])
 
     def training_set(self):
         """``(positives, negatives, positive_ids, negative_ids)`` from the store."""
