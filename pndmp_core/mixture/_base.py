@@ -44,6 +44,21 @@ class ConvergenceWarning(UserWarning):
     """The fit ran out of ``max_iter`` before the objective settled."""
 
 
+def _weighted_log_prob(X, weights, means, prec_chol):
+    """``log pi_k + log N_k(x_i)``, shape (n_samples, n_components)."""
+    with np.errstate(divide="ignore"):
+        return log_gaussian_density(X, means, prec_chol=prec_chol) + np.log(weights)
+
+
+def _normalise(weighted):
+    """Row-wise log-sum-exp: ``(log p(x_i), log responsibilities)``."""
+    # (weighted is the (n, K) view of a (K, n) array: these reductions are contiguous)
+    top = weighted.max(axis=1)
+    with np.errstate(under="ignore"):
+        log_prob_norm = top + np.log(np.exp(weighted - top[:, None]).sum(axis=1))
+    return log_prob_norm, weighted - log_prob_norm[:, None]
+
+
 def _e_step(X, weights, means, prec_chol):
     """E-step in log space.
 
@@ -60,16 +75,8 @@ def _e_step(X, weights, means, prec_chol):
         ``log p(x_i)``.
     log_resp : ndarray of shape (n_samples, n_components)
         ``log pi_k N_k(x_i) - log p(x_i)``.
-    weighted : ndarray of shape (n_samples, n_components)
-        ``log pi_k N_k(x_i)`` (kept for the density-weighted variant).
     """
-    with np.errstate(divide="ignore"):
-        weighted = log_gaussian_density(X, means, prec_chol=prec_chol) + np.log(weights)
-    top = weighted.max(axis=1)
-    with np.errstate(under="ignore"):
-        log_prob_norm = top + np.log(np.exp(weighted - top[:, None]).sum(axis=1))
-    # (weighted is the (n, K) view of a (K, n) array: these reductions are contiguous)
-    return log_prob_norm, weighted - log_prob_norm[:, None], weighted
+    return _normalise(_weighted_log_prob(X, weights, means, prec_chol))
 
 
 class _State:
@@ -88,10 +95,12 @@ def _evaluate(U, V, params, negative_weight):
     s = _State()
     s.weights, s.means, s.covariances = params
     s.prec_chol = precision_cholesky(s.covariances)
-    s.lpn_u, s.log_resp_u, s.weighted_u = _e_step(U, s.weights, s.means, s.prec_chol)
+    s.weighted_u = _weighted_log_prob(U, s.weights, s.means, s.prec_chol)
+    s.lpn_u, s.log_resp_u = _normalise(s.weighted_u)
     s.objective = float(np.mean(s.lpn_u))
     if V.shape[0] and negative_weight > 0:
-        s.lpn_v, s.log_resp_v, s.weighted_v = _e_step(V, s.weights, s.means, s.prec_chol)
+        s.weighted_v = _weighted_log_prob(V, s.weights, s.means, s.prec_chol)
+        s.lpn_v, s.log_resp_v = _normalise(s.weighted_v)
         s.objective -= negative_weight * float(np.mean(s.lpn_v))
     else:
         s.lpn_v = s.log_resp_v = s.weighted_v = None
