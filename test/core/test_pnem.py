@@ -368,6 +368,8 @@ _GIVEN = dict(weights_init=[0.5, 0.5], means_init=[[0.0, 0.0], [1.0, 1.0]],
      "weights_init must be non-negative and sum to 1, got sum 1.4."),
     (dict(_GIVEN, means_init=[[0.0, 0.0, 0.0]] * 2), None,
      "means_init must have shape (2, 2), got (2, 3)."),
+    (dict(_GIVEN, covariances_init=[np.eye(2)]), None,
+     "covariances_init must have shape (2, 2, 2), got (1, 2, 2)."),
     (dict(_GIVEN, covariances_init=[np.eye(2), -np.eye(2)]), None,
      "covariances_init must be positive definite."),
     (dict(_GIVEN, covariances_init=[np.eye(2), [[1.0, 0.5], [0.0, 1.0]]]), None,
@@ -399,3 +401,16 @@ def test_degenerate_data_without_regularisation_explains_the_remedy():
            "duplicate samples or increase reg.")
     with pytest.raises(ValueError, match=re.escape(msg)):
         PNGaussianMixture(1, reg=0.0, reg_mode="add").fit(X)
+
+
+def test_wrong_hyperparameter_type_is_a_type_error(rng):
+    with pytest.raises(TypeError, match=re.escape(
+            "n_components must be a integral, got 1.5 (float).")):
+        PNGaussianMixture(1.5).fit(rng.normal(size=(10, 2)))
+
+
+def test_warm_start_with_other_feature_count(rng):
+    m = PNGaussianMixture(2, warm_start=True, random_state=0).fit(rng.normal(size=(30, 2)))
+    with pytest.raises(ValueError, match=re.escape(
+            "warm_start needs the fitted shape (2, 3), got means_ of shape (2, 2).")):
+        m.fit(rng.normal(size=(30, 3)))

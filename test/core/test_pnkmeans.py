@@ -177,3 +177,9 @@ def test_error_messages(kwargs, msg):
     args.update(kwargs)
     with pytest.raises(ValueError, match=re.escape(msg)):
         pn_kmeans(**args)
+
+
+def test_predict_with_wrong_feature_count(rng):
+    est = PNKMeans(2, random_state=0).fit(rng.normal(size=(20, 2)))
+    with pytest.raises(ValueError, match=re.escape("X must have shape (4, 2), got (4, 3).")):
+        est.predict(np.zeros((4, 3)))
