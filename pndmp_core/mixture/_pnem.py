@@ -56,7 +56,10 @@ class PNGaussianMixture(_BaseMixture):
         c in [0, 1): ``S_k >= c S_k^+``; None disables the cap (the prototype's behaviour).
     trust_region : float or None, default=3.0
         kappa > 0, in lambda = 0 standard deviations (Mahalanobis); None disables it. Only
-        active when ``negative_weight > 0`` and negatives exist.
+        active when ``negative_weight > 0`` and negatives exist. Components are matched to
+        the reference once, at the start of the fit (Hungarian assignment on the symmetric
+        KL divergence between the initial and the reference components), and the initial
+        means are projected into the region too, so every iterate respects it.
     negative_weighting : {"posterior", "density"}, default="posterior"
         Weights of the negatives in the M-step: E-step posteriors, or the MM variant's
         density weights ``pi_k N_k(v) / p_old(v)``: up to ``MM_INNER_ITER`` signed updates
@@ -83,7 +86,8 @@ class PNGaussianMixture(_BaseMixture):
         Initial parameters in data units, shapes (K,), (K, F), (K, F, F).
     trust_region_reference : tuple (weights, means, covariances), optional
         The lambda = 0 mixture in data units; default: an internal EM fit from the same
-        initialisation.
+        initialisation (which roughly doubles the cost of a fit: pass the lambda = 0 fit
+        when you have it, e.g. along a lambda path).
     standardize : bool, default=True
         Fit in the standardised coordinates of the positives (centre and scale per feature);
         False fits in data coordinates (then ``reg`` is in data units).
