@@ -16,7 +16,7 @@ covariance ``mu_s,n, Sigma_s,n`` and the failure ones ``mu_f,n, Sigma_f,n``; the
              + \frac{k}{2} \sum_n \|\xi_{n+1} - \xi_n\|^2
 
 with ``P = Sigma^-1``, subject to ``xi_0 = start`` and ``xi_{N-1} = goal``. It is a quadratic,
-so the minimiser is one linear solve (dense Cholesky of the ``(N-2) D`` free block).
+so the minimiser is one linear solve (banded Cholesky of the ``(N-2) D`` free block).
 
 Choices this implementation makes (documented, not in the spec):
 
@@ -42,7 +42,7 @@ import logging
 import numbers
 
 import numpy as np
-from scipy.linalg import cho_factor, cho_solve
+from scipy.linalg import solveh_banded
 
 from ._validation import NotFittedError, check_array, check_scalar
 from .gmr import gmr_predict
@@ -139,10 +139,16 @@ def tlfsd_solve(mu_s, cov_s, start, goal, smoothing, mu_f=None, cov_f=None, weig
     x_fixed = np.concatenate([start, goal])
     free = ~fixed
     b = grad0[free] - hess[np.ix_(free, fixed)] @ x_fixed
-    factor = cho_factor(hess[np.ix_(free, free)], lower=True)
+    # the free block is block-tridiagonal (d x d blocks): a banded Cholesky with 2d - 1
+    # super-diagonals, O(n d^3) (a dense Cholesky of a few hundred rows is needlessly slow)
+    h_free = hess[np.ix_(free, free)]
+    upper = 2 * d - 1
+    banded = np.zeros((upper + 1, h_free.shape[0]))
+    for k in range(upper + 1):
+        banded[upper - k, k:] = np.diagonal(h_free, k)
     xi = np.empty(n * d)
     xi[fixed] = x_fixed
-    xi[free] = cho_solve(factor, b)
+    xi[free] = solveh_banded(banded, b)
     return xi.reshape(n, d)
 
 

@@ -77,7 +77,7 @@ def _repeats(letter, first, stop, seed, data_dir, n_points, n_components, negati
     return rec
 
 
-def run_iterations(out_dir, seed=0, repeats=100, *, letters=LETTERS, negative_weight=0.5,
+def run_iterations(out_dir, seed=0, repeats=50, *, letters=LETTERS, negative_weight=0.5,
                    n_components=10, tol=1e-6, max_iter=200, n_points=200, data_dir=None,
                    plot=True, progress=None, mixture_kwargs=None, n_jobs=1):
     """Run the iterations experiment; write ``iterations.json`` (and a bar chart).
@@ -86,8 +86,10 @@ def run_iterations(out_dir, seed=0, repeats=100, *, letters=LETTERS, negative_we
     ----------
     out_dir : path-like
     seed : int, default=0
-    repeats : int, default=100
-        Initialisation seeds per letter.
+    repeats : int, default=50
+        Initialisation seeds per letter (50, not the letters' 100, to keep ``all`` within
+        its time budget: each repeat is two full fits, EM and PNEM with its own internal EM
+        reference).
     letters : sequence of str, default=("B", "E", "Q", "T", "X")
     negative_weight : float, default=0.5
     n_components : int, default=10

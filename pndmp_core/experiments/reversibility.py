@@ -8,8 +8,8 @@ start-to-goal displacement is 0.8 and 1.0 of its extent in x and y, so no copy f
 the scaling threshold in either dimension). ``n_pairs`` starts and goals are drawn uniformly
 from two discs (radius ``region`` times the extent) around the base start and goal; S1_i is
 the base mapped by the per-dimension affine map that sends the base start and goal to start_i
-and goal_i (the transformation amplitude scaling is invariant to). Both settings learn from S1 and recover
-every (start_i, goal_i):
+and goal_i (the transformation amplitude scaling is invariant to). Both settings learn from
+S1 and recover every (start_i, goal_i):
 
 - classic DMP: ``PNDMP(amplitude_scaling=True)``, expected reversible;
 - GMR-DMP: ``PNDMP(amplitude_scaling=False)``, expected not reversible.
