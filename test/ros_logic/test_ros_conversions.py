@@ -5,7 +5,7 @@ import re
 
 import numpy as np
 import pytest
-from conftest import cdr_round_trip
+from ros_helpers import cdr_round_trip
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -182,7 +182,7 @@ def test_camera_info_round_trip_with_cdr(factory, typestore):
 @given(st.tuples(*[st.floats(-1, 1)] * 3).filter(lambda v: np.linalg.norm(v) > 1e-2),
        st.floats(0.0, 0.12))
 def test_contacts_round_trip(direction, depth):
-    from conftest import make_typestore
+    from ros_helpers import make_typestore
 
     ts, aliases = make_typestore()
     factory = cv.MessageFactory.from_typestore(ts, aliases)

@@ -5,7 +5,7 @@ import threading
 
 import numpy as np
 import pytest
-from helpers import GOAL, START, demo, path_msg
+from ros_helpers import GOAL, START, demo, path_msg
 
 from pndmp_core.dagger import Contact, informative_negative
 from pndmp_core.pndmp import PNDMP

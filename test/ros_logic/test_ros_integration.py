@@ -1,6 +1,6 @@
 """The four node cores wired in-process exactly as the nodes wire them, on PyBullet.
 
-Messages travel through :class:`helpers.Bus`, which routes them by the wiring table the rclpy
+Messages travel through :class:`ros_helpers.Bus`, which routes them by the wiring table the rclpy
 nodes use and serialises each one to CDR and back with its Jazzy type. The loop: the camera
 frame goes to the detector, whose ``bottle_pose`` is where the plan starts; demonstrations in
 -> label -> retrain -> ``model`` -> the server swaps it -> ``plan`` -> ``execute`` in the
@@ -10,7 +10,7 @@ new model and a changed plan.
 """
 import numpy as np
 import pytest
-from helpers import Bus, path_msg, plan_request
+from ros_helpers import Bus, path_msg, plan_request
 
 from pndmp_core.dagger import Contact, informative_negative
 from pndmp_core.perception import BottleDetector
@@ -52,7 +52,7 @@ def world(tmp_path_factory):
     probe.close()
     mid = cap + np.array([-SPAN / 2, 0.0, 0.0])
     scene = GraspScene(seed=0, obstacles=[(PILLAR[0], (mid[0], mid[1], PILLAR[1]))])
-    from conftest import make_typestore
+    from ros_helpers import make_typestore
 
     typestore, aliases = make_typestore()
     factory = cv.MessageFactory.from_typestore(typestore, aliases)

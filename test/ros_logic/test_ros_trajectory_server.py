@@ -4,8 +4,7 @@ import threading
 
 import numpy as np
 import pytest
-from conftest import cdr_round_trip
-from helpers import GOAL, START, demo, plan_request
+from ros_helpers import GOAL, START, cdr_round_trip, demo, plan_request
 
 from pndmp_core.pndmp import PNDMP
 from pndmp_ros import conversions as cv

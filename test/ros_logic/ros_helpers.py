@@ -1,8 +1,45 @@
-"""Shared helpers of the ROS-logic tests: demonstrations, an in-process bus."""
+"""Shared helpers of the ROS-logic tests: Jazzy types, demonstrations, an in-process bus.
+
+rosbags ships the Jazzy *message* types; the three services we use (nav_msgs/GetPlan,
+std_srvs/SetBool, std_srvs/Trigger) are registered here from their .srv text (copied from
+ros2/common_interfaces, jazzy branch).
+"""
+import functools
+
 import numpy as np
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from pndmp_ros import conversions as cv
 from pndmp_ros._logic.wiring import ENDPOINTS
+
+SERVICES = {
+    "nav_msgs/srv/GetPlan": ("geometry_msgs/PoseStamped start\n"
+                             "geometry_msgs/PoseStamped goal\nfloat32 tolerance",
+                             "nav_msgs/Path plan"),
+    "std_srvs/srv/SetBool": ("bool data", "bool success\nstring message"),
+    "std_srvs/srv/Trigger": ("", "bool success\nstring message"),
+}
+
+
+@functools.lru_cache(maxsize=None)
+def make_typestore():
+    """Jazzy typestore with the service request/response types registered."""
+    store = get_typestore(Stores.ROS2_JAZZY)
+    aliases = {}
+    for name, (request, response) in SERVICES.items():
+        for part, text in (("Request", request), ("Response", response)):
+            types = get_types_from_msg(text, f"{name}_{part}")
+            store.register(types)
+            (registered,) = types.keys()
+            aliases[f"{name}_{part}"] = registered
+    return store, dict(aliases)
+
+
+def cdr_round_trip(typestore, msg):
+    """Serialise to CDR and back with the message's own Jazzy type."""
+    data = typestore.serialize_cdr(msg, msg.__msgtype__)
+    return typestore.deserialize_cdr(data, msg.__msgtype__)
+
 
 START = np.array([0.4, -0.2, 0.3])
 GOAL = np.array([0.5, 0.2, 0.2])
