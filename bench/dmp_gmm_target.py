@@ -12,6 +12,9 @@ E[target | s] and Var[target | s] at the grid phases. The applied forcing is s E
 - pooled: one GMM on all 10 demos; rollout of the GMR forcing vs the rollout of the sample
   mean of the applied forcing over demos (the best any function of s alone can do), each demo's
   start/goal. RMSE / extent, mean over demos, mean +- std over seeds.
+- "s f | x": for reference, the bounded target with normalised time x as the GMM input
+  instead of the phase (not the spec's joint variable; the phase compresses the second half
+  of the movement into s in [0.01, 0.1]).
 - std ratio: the GMR conditional std of f (target f: sqrt Cov[f|s]; target s f:
   sqrt(Cov[s f|s]) / s) divided by the across-demo std of f at the same step, median per
   half of the movement (1 = calibrated).
@@ -61,35 +64,45 @@ def applied_from(target, s, mean):
     return s[:, None] * mean if target == "f" else mean
 
 
+def inputs(target, f):
+    return f.x if target == "s f | x" else f.phase
+
+
+def outputs(target, f):
+    return f.force if target == "f" else f.applied
+
+
 def main():
     settings = DMPSettings()
     t = np.arange(200) * DT
-    print(f"{'letter':<7}{'K':>3}  {'target':<7}{'single %':>16}{'pooled %':>16}"
+    print(f"{'letter':<7}{'K':>3}  {'target':<9}{'single %':>16}{'pooled %':>16}"
           f"{'std ratio x<.5':>16}{'x>=.5':>8}")
     for letter in "BEQTX":
         pos_all = np.load(os.path.join(LETTERS, f"{letter}.npz"))["pos"][:10]
         demos = [p.T for p in pos_all]
         fss = [extract_forcing(t, p, settings) for p in demos]
         s = fss[0].phase
+        x = fss[0].x
         exts = [np.ptp(p, axis=0).max() for p in demos]
         own = [rollout(f.start, f.goal, t, f.applied, settings).position for f in fss]
         mean_applied = np.mean([f.applied for f in fss], axis=0)
         oracle = [rollout(f.start, f.goal, t, mean_applied, settings).position for f in fss]
         f_std = np.std([f.force for f in fss], axis=0)               # (200, 2)
         for n_components in (3, 6, 10):
-            for target in ("f", "s f"):
+            for target in ("f", "s f", "s f | x"):
+                q = x if target == "s f | x" else s
                 single, pooled, ratio = [], [], []
                 for seed in SEEDS:
                     errs = []
                     for f, ref, ext in zip(fss, own, exts):
-                        y = f.force if target == "f" else f.applied
-                        mean, _ = fit_gmr(f.phase, y, n_components, seed)(s)
+                        mean, _ = fit_gmr(inputs(target, f), outputs(target, f), n_components,
+                                          seed)(q)
                         r = rollout(f.start, f.goal, t, applied_from(target, s, mean), settings)
                         errs.append(np.sqrt(np.mean((r.position - ref) ** 2)) / ext)
                     single.append(np.mean(errs))
-                    ys = np.concatenate([f.force if target == "f" else f.applied for f in fss])
-                    pred = fit_gmr(np.tile(s, len(fss)), ys, n_components, seed)
-                    mean, var = pred(s)
+                    ys = np.concatenate([outputs(target, f) for f in fss])
+                    pred = fit_gmr(np.tile(q, len(fss)), ys, n_components, seed)
+                    mean, var = pred(q)
                     errs = []
                     for f, ref, ext in zip(fss, oracle, exts):
                         r = rollout(f.start, f.goal, t, applied_from(target, s, mean), settings)
@@ -99,7 +112,7 @@ def main():
                     ratio.append(std_f / f_std)
                 ratio = np.mean(ratio, axis=0)
                 early, late = np.median(ratio[:100]), np.median(ratio[100:])
-                print(f"{letter:<7}{n_components:>3}  {target:<7}"
+                print(f"{letter:<7}{n_components:>3}  {target:<9}"
                       f"{100 * np.mean(single):>9.2f} +-{100 * np.std(single):>4.2f}"
                       f"{100 * np.mean(pooled):>9.2f} +-{100 * np.std(pooled):>4.2f}"
                       f"{early:>16.2f}{late:>8.2f}")

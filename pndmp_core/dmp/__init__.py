@@ -13,6 +13,17 @@ Notation, shared by every module of this package:
   bounded, units of :math:`K \times` position).
 - Shapes: ``n_samples`` (demonstration), ``n_steps`` (reproduction grid), ``n_dims``.
 
+Decisions (see the function docstrings for the measurements):
+
+- Force extraction uses the raw positions and Savitzky-Golay derivatives (window 11, order 4,
+  ``mode="interp"``) by default; both :math:`f` and :math:`a = s f` are returned.
+- Amplitude scaling divides by :math:`g - y_0` at extraction (dimensions above a threshold
+  relative to the demonstration's extent); at reproduction the *caller* multiplies the applied
+  forcing by :func:`amplitude_factors` of the new start and goal; :func:`rollout` never scales.
+- :func:`rollout` is exact for an input linear between samples (first-order hold) and starts
+  at rest unless ``initial_velocity`` is given; ``settle`` continues the forcing as
+  :math:`a(x) = a(1) e^{-\alpha_s (x - 1)}` past :math:`x = 1`.
+
 Public API: :class:`DMPSettings`, :func:`phase`, :func:`phase_to_time`, :func:`time_grid`,
 :func:`extract_forcing` / :class:`ForcingSamples`, :func:`scaled_dimensions`,
 :func:`amplitude_factors`, :func:`rollout` / :class:`RolloutResult`, :data:`INTEGRATORS`,

@@ -97,7 +97,13 @@ def rollout(start, goal, times, applied_forcing, settings=None, *, method="foh",
         original end is ``end_index``). The tolerance is ``settle`` in position units when a
         float, or ``1e-3`` times the extent (the largest per-dimension range of the positions
         up to :math:`x = 1`, start and goal included) when ``True``. At most 10 extra durations
-        are added; if still not settled a warning is logged and ``settled`` is False.
+        are added; if still not settled a warning is logged and ``settled`` is False. The
+        continuation keeps the input continuous (no acceleration jump) and is what the
+        canonical system implies, but it decays at :math:`\alpha_s` (4.6 by default), slower
+        than the system (:math:`\sqrt{K}` = 10), so the path can drift by up to
+        :math:`|a_{-1}| / K` after :math:`x = 1` before returning (measured on the letters with
+        new goals: :math:`|y(1) - g|` <= 3.3e-4 of the extent already at :math:`x = 1`, and
+        <= 8.3e-4 after settling with the default tolerance, about 300 extra steps).
     initial_velocity : array-like of shape (n_dims,), optional
         :math:`\dot y(t_0)` in position units per second; default 0 (a DMP starts at rest).
         A demonstration that is already moving at its first sample is reproduced from rest
@@ -177,7 +183,7 @@ def rollout(start, goal, times, applied_forcing, settings=None, *, method="foh",
 
 def _settle(z, applied, times, x, stiffness, damping, alpha, method, tol, duration):
     """Extend (z, applied, times) past x = 1 until the settle metric drops below tol."""
-    if _settle_metric(z[-1:], applied[-1:], stiffness)[0] < tol:
+    if _settle_metric(z[-1:], applied[-1:], stiffness)[0] <= tol:
         return z, applied, times, True
     h = x[1] - x[0]
     n_chunk = max(int(math.ceil(1.0 / h)), 1)
@@ -190,7 +196,7 @@ def _settle(z, applied, times, x, stiffness, damping, alpha, method, tol, durati
         ak = a_last[None, :] * np.exp(-alpha * (xk - 1.0))[:, None]
         zk = propagate(phi, p, q, zs[-1][-1], ak)
         metric = _settle_metric(zk[1:], ak[1:], stiffness)
-        hit = np.flatnonzero(metric < tol)
+        hit = np.flatnonzero(metric <= tol)
         stop = hit[0] + 2 if hit.size else n_chunk + 1
         zs.append(zk[1:stop])
         as_.append(ak[1:stop])

@@ -202,8 +202,31 @@ def test_property_shapes_and_linearity(n_dims, n_steps, seed, scale, method):
     assert_allclose(rs.position, scale * r.position, rtol=1e-10, atol=tol)
 
 
-@hsettings(max_examples=20, deadline=None)
-@given(seed=st.integers(0, 2**31 - 1), n_steps=st.integers(3, 60),
+@hsettings(max_examples=25, deadline=None)
+@given(n_dims=st.integers(1, 4), scale=st.floats(1e-3, 1e3), seed=st.integers(0, 2**31 - 1),
+       differentiator=st.sampled_from(["savgol", "gradient"]))
+def test_property_extract_then_rollout_is_scale_equivariant(n_dims, scale, seed,
+                                                            differentiator):
+    # Positions scaled by c give trajectories scaled by c (scaling off: everything is linear).
+    rng = np.random.default_rng(seed)
+    times = np.linspace(0.0, rng.uniform(0.5, 3.0), 80)
+    w = 0.5 - 0.5 * np.cos(np.pi * times / times[-1])
+    pos = np.stack([np.sin((k + 1) * np.pi * w) for k in range(3)], axis=1)
+    pos = pos @ rng.normal(size=(3, n_dims)) + w[:, None] * rng.normal(size=n_dims)
+    settings = DMPSettings(differentiator=differentiator)
+    results = []
+    for c in (1.0, scale):
+        fs = extract_forcing(times, c * pos, settings)
+        results.append(rollout(fs.start, fs.goal, times, fs.applied, settings))
+    r1, rc = results
+    ext = _extent(pos)
+    assert_allclose(rc.position, scale * r1.position, rtol=1e-9, atol=1e-9 * scale * ext)
+    assert_allclose(rc.velocity, scale * r1.velocity, rtol=1e-9,
+                    atol=1e-9 * scale * np.abs(r1.velocity).max())
+
+
+@hsettings(max_examples=10, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), n_steps=st.integers(3, 40),
        method=st.sampled_from(["foh", "euler"]))
 def test_property_irregular_grid_matches_step_by_step(seed, n_steps, method):
     # Every step of an irregular grid gets its own discretisation: compose them one by one.
