@@ -102,8 +102,12 @@ def run_continuity(out_dir, seed=0, repeats=None, *, shape="Sshape", n_targets=4
     figures = _plot(out_dir, demos, start, goals, paths_all) if plot else []
     rows = [[label, r["max_jump"], r["median_jump"], r["max_jump_at_tau"], r["mirrored"]]
             for label, r in results.items()]
+    notes = [f"{label}: signed x-deviation at the two ends of the sweep "
+             f"{r['deviation_ends'][0]:.3g} and {r['deviation_ends'][1]:.3g}"
+             for label, r in results.items()]
     result = dict(seed=seed, shape=shape, n_targets=n_targets, span=span, extent=extent,
                   start=start, goals=goals, n_components=n_components, settings=results,
+                  notes=notes,
                   table=dict(columns=["method", "max jump", "median jump", "at tau",
                                       "mirrored"], rows=rows),
                   figures=figures)

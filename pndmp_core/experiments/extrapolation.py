@@ -109,10 +109,16 @@ def run_extrapolation(out_dir, seed=0, repeats=None, *, letter="B", negative_wei
     figures = _plot(out_dir, task, lambdas, paths, sweep, negative_weight) if plot else []
     rows = [[f"{lam:.2f}", sweep["neg_segment"][i], sweep["pos_nearest"][i]]
             for i, lam in enumerate(lambdas) if i % max(1, (n_sweep - 1) // 8) == 0]
+    stalled = [bool(f.stalled_) for f in model.fits_]
+    notes = [f"lambda path knots {smooth['knots']}; fits stalled: {stalled}",
+             f"RMSE change per unit lambda*: max {smooth['lipschitz_interpolated']['max']:.3g} "
+             f"on the trained part, max {smooth['lipschitz_extrapolated']['max']:.3g} beyond "
+             "it (zero when the last path segment did not move: extrapolating a zero slope)",
+             f"largest second difference at lambda* = {smooth['curvature_argmax_lambda']:.3g}"]
     result = dict(seed=seed, letter=letter, negative_weight=negative_weight,
                   max_negative_weight=max_negative_weight, n_components=n_components,
                   fit_time_s=fit_time, smoothness=smooth, sweep=sweep,
-                  path_stalled=[bool(f.stalled_) for f in model.fits_],
+                  path_stalled=stalled, notes=notes,
                   table=dict(columns=["lambda*", "d_neg_seg", "d_pos_near"], rows=rows),
                   figures=figures)
     return write_result(out_dir, "extrapolation", result, started)

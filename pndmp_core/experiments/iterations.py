@@ -163,10 +163,17 @@ def run_iterations(out_dir, seed=0, repeats=50, *, letters=LETTERS, negative_wei
     columns = ["letter", "EM iter", "PNEM iter", "PNEM stalled", "PNEM max_iter",
                "EM max_iter", "Kmeans iter", "PNKmeans iter", "PNKmeans cycles"]
     figures = _plot(out_dir, rows[:-1]) if plot else []
+    notes = []
+    for letter, per in per_letter.items():
+        notes.append(
+            f"{letter}: over converged runs only, EM {per['em_converged_only']['mean']:.1f} "
+            f"iterations ({per['em_converged']}/{repeats} converged), PNEM "
+            f"{per['pnem_converged_only']['mean']:.1f} ({per['pnem_converged']}/{repeats} "
+            "converged; the others stalled)")
     result = dict(seed=seed, repeats=repeats, letters=list(letters),
                   negative_weight=negative_weight, n_components=n_components, tol=tol,
                   max_iter=max_iter, per_letter=per_letter, totals=totals_flags,
-                  table=dict(columns=columns, rows=rows), figures=figures)
+                  table=dict(columns=columns, rows=rows), notes=notes, figures=figures)
     return write_result(out_dir, "iterations", result, started)
 
 

@@ -222,12 +222,16 @@ def run_letters(out_dir, seed=0, repeats=100, *, letters=LETTERS, n_positives=10
     columns = ["letter", "d_neg_seg(0)", "std", f"d_neg_seg({negative_weight:g})", "std",
                "wilcoxon_p", "frac_up", "d_pos_near(0)", f"d_pos_near({negative_weight:g})",
                "wilcoxon_p", "patterns"]
+    notes = [f"{letter}: PNEM (the fit at lambda = {negative_weight:g}) stalled in "
+             f"{per_letter[letter]['pnem_stalled']} of {repeats} fits; pattern sizes "
+             f"{per_letter[letter]['pattern_sizes']}; mean fit time "
+             f"{per_letter[letter]['fit_time_s']['mean']:.2f} s" for letter in letters]
     result = dict(seed=seed, repeats=repeats, letters=list(letters), n_positives=n_positives,
                   n_negatives=n_negatives, negative_weight=negative_weight,
                   n_components=n_components, n_points=n_points, pattern_tol=pattern_tol,
                   model_settings={**EXPERIMENT_MODEL, **(model_kwargs or {})},
                   per_letter=per_letter, table=dict(columns=columns, rows=rows),
-                  figures=figures)
+                  notes=notes, figures=figures)
     return write_result(out_dir, "letters", result, started)
 
 

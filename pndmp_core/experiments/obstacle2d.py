@@ -15,7 +15,15 @@ choices spec 4 and 7 leave open:
 - ``informative``: informative negatives, posterior weights, no covariance cap (headline);
 - ``informative+cap``: the same with the library's covariance cap c = 0.25;
 - ``density``: informative negatives with the MM variant's density weights, no cap;
-- ``executed``: the executed path itself as the negative (spec 7: it should barely move).
+- ``executed``: the executed path itself as the negative (spec 7: it should barely move);
+- ``no-trust-region``: informative negatives without the trust region (spec 4: positives on
+  both sides with a negative between them threw the prototype's path far away).
+
+Spec 7's measurement of a negative equal to the model's own output is repeated directly
+(``own_output_negative``): for K = 1, 3, 6, the lambda = 0 plan is added as the only negative
+at lambda = 0.6 and the change of the GMR mean of the forcing term is reported in standard
+deviations of the GMR (Mahalanobis, max and mean over the phase grid), with the largest
+change of the recovered path.
 
 Reported per case and variant: success, iterations, final minimum clearance, shape RMSE, and
 per iteration: success, first contact, minimum clearance, shape RMSE, wall time.
@@ -49,6 +57,8 @@ VARIANTS = {
                 dict(negative="informative")),
     "executed": (dict(covariance_cap=None, negative_weighting="posterior"),
                  dict(negative="executed")),
+    "no-trust-region": (dict(covariance_cap=None, negative_weighting="posterior",
+                             trust_region=None), dict(negative="informative")),
 }
 """Variant name -> (PNDMP settings, dagger settings)."""
 
@@ -94,10 +104,50 @@ def iteration_rows(result):
     return rows
 
 
+def _gmr_mean_cov(model, s, negative_weight):
+    from ..gmr import gmr_predict
+
+    p = model.path_.at(negative_weight)
+    d = model.n_dims_
+    return gmr_predict(p.weights, p.means, p.covariances, s[:, None], [0],
+                       list(range(1, d + 1)))
+
+
+def own_output_negative(positives, *, negative_weight=0.6, seed=0, n_points=200,
+                        components=(1, 3, 6)):
+    """Spec 7's measurement: how far a negative equal to the plan moves the GMR mean."""
+    from ..dmp import phase
+
+    out = {}
+    for k in components:
+        model = fit_pndmp(positives, negative_weight=negative_weight, n_components=k,
+                          seed=seed, n_points=n_points, model_kwargs=VARIANTS["informative"][0])
+        plan = model.generate(START, GOAL)
+        end = len(shape_of(plan))
+        x = np.linspace(0.0, 1.0, n_points)
+        s = phase(x, model.settings_.alpha_s)
+        mean0, cov0 = _gmr_mean_cov(model, s, negative_weight)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            model.partial_fit(negatives=[(plan.t[:end], plan.position[:end])])
+        mean1, _ = _gmr_mean_cov(model, s, negative_weight)
+        diff = mean1 - mean0
+        chol = np.linalg.cholesky(cov0)
+        z = np.linalg.solve(chol, diff[..., None])[..., 0]
+        maha = np.sqrt(np.sum(z ** 2, axis=1))
+        after = shape_of(model.generate(START, GOAL))
+        out[str(k)] = dict(gmr_mean_change_max_std=float(maha.max()),
+                           gmr_mean_change_mean_std=float(maha.mean()),
+                           path_change_max=float(np.max(np.linalg.norm(
+                               after - shape_of(plan), axis=1))))
+    return out
+
+
 def run_obstacle2d(out_dir, seed=0, repeats=None, *, n_positives=8, cases=CASES,
                    variants=tuple(VARIANTS), negative_weight=0.6, n_components=8,
                    max_iter=8, margin=0.1, push=1.0, window=30, shape_bound=1.5,
-                   n_points=200, plot=True, progress=None):
+                   n_points=200, sensitivity=((6, 8, 10), (30, 50)), plot=True,
+                   progress=None):
     """Run DAgger on the obstacle cases; write ``obstacle2d.json`` and figures.
 
     Parameters
@@ -119,6 +169,9 @@ def run_obstacle2d(out_dir, seed=0, repeats=None, *, n_positives=8, cases=CASES,
     push, window : informative negative settings (:func:`pndmp_core.dagger.informative_negative`).
     shape_bound : float, default=1.5
         Largest RMSE to the nearest positive (0.75 of the bulge height 2).
+    sensitivity : (components, windows) or None
+        Also run the headline variant on every case for each number of components and
+        window half-width in this grid (how robust the headline numbers are); None skips it.
     n_points, plot, progress : see ``run_letters``.
 
     Returns
@@ -130,7 +183,9 @@ def run_obstacle2d(out_dir, seed=0, repeats=None, *, n_positives=8, cases=CASES,
     out_dir.mkdir(parents=True, exist_ok=True)
     positives = obstacle_task(seed, n_positives, n_points)
     per_variant, rows, finals = {}, [], {}
-    with Progress(progress, len(variants) * len(cases), "obstacle2d") as bar:
+    n_grid = len(sensitivity[0]) * len(sensitivity[1]) if sensitivity else 0
+    grid = {}
+    with Progress(progress, (len(variants) + n_grid) * len(cases), "obstacle2d") as bar:
         for name in variants:
             model_kwargs, dagger_kwargs = VARIANTS[name]
             case_results = []
@@ -167,13 +222,47 @@ def run_obstacle2d(out_dir, seed=0, repeats=None, *, n_positives=8, cases=CASES,
             rows.append([name, f"{v['n_solved']}/{v['n_cases']}",
                          v["iterations_solved"]["mean"], v["final_clearance"]["mean"],
                          v["final_shape_rmse"]["mean"], v["wall_time_per_iteration_s"]["mean"]])
+        if sensitivity:
+            model_kwargs, dagger_kwargs = VARIANTS[variants[0]]
+            for k in sensitivity[0]:
+                for w in sensitivity[1]:
+                    statuses = []
+                    for center, radius in cases:
+                        model = fit_pndmp(positives, negative_weight=negative_weight,
+                                          n_components=k, seed=seed, n_points=n_points,
+                                          model_kwargs=model_kwargs)
+                        executor = CircleObstacleExecutor(center, radius, margin=margin,
+                                                          push=push, window=w)
+                        with warnings.catch_warnings():
+                            warnings.simplefilter("ignore")
+                            res = dagger(model, START, GOAL, executor, max_iter=max_iter,
+                                         shape_bound=shape_bound, positives_for_shape=positives,
+                                         **dagger_kwargs)
+                        statuses.append(res.status)
+                        bar.update()
+                    grid[f"K={k}, window={w}"] = dict(
+                        n_components=k, window=w, statuses=statuses,
+                        n_solved=sum(s == "success" for s in statuses))
+    own = own_output_negative(positives, negative_weight=negative_weight, seed=seed,
+                              n_points=n_points)
     figures = _plot(out_dir, positives, cases, variants, finals, per_variant) if plot else []
     headline = per_variant[variants[0]]
+    notes = [f"{name}: " + ", ".join(f"{c['status']} after {c['n_iter']}"
+                                     for c in per_variant[name]["cases"])
+             for name in variants]
+    notes += [f"own output as the only negative, K = {k}: GMR mean moved "
+              f"{v['gmr_mean_change_max_std']:.3g} std at most "
+              f"({v['gmr_mean_change_mean_std']:.3g} on average), path by at most "
+              f"{v['path_change_max']:.3g}" for k, v in own.items()]
+    if grid:
+        notes.append(f"sensitivity of '{variants[0]}' (solved of {len(cases)}): " + "; ".join(
+            f"{key}: {g['n_solved']}" for key, g in grid.items()))
     result = dict(seed=seed, n_positives=n_positives, negative_weight=negative_weight,
                   n_components=n_components, max_iter=max_iter, margin=margin, push=push,
                   window=window, shape_bound=shape_bound, headline=variants[0],
                   all_solved=headline["n_solved"] == headline["n_cases"],
-                  variants=per_variant,
+                  variants=per_variant, own_output_negative=own, sensitivity=grid,
+                  notes=notes,
                   table=dict(columns=["variant", "solved", "iterations (solved)",
                                       "final clearance", "shape RMSE", "s / iteration"],
                              rows=rows),

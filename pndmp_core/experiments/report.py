@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import importlib
 import logging
+import re
 import time
 from pathlib import Path
 
@@ -43,10 +44,32 @@ def format_table(table):
     return "\n".join(lines)
 
 
+def _markdown(text):
+    """Light RST-to-Markdown: roles and double back-quotes to single back-quotes."""
+    text = re.sub(r":(?:func|class|mod|meth|data):`~?([^`]+)`", r"`\1`", text)
+    return text.replace("``", "`")
+
+
 def _description(name):
+    """The experiment module's docstring as Markdown (paragraphs joined, lists kept)."""
     doc = importlib.import_module(f"{__package__}.{name}").__doc__ or ""
-    paragraphs = [p.strip() for p in doc.strip().split("\n\n")]
-    return " ".join(" ".join(p.split()) for p in paragraphs[:2])
+    blocks = []
+    for para in doc.strip().split("\n\n"):
+        lines = [ln.strip() for ln in para.strip().splitlines()]
+        if lines and lines[0].startswith("- "):
+            items, current = [], []
+            for ln in lines:
+                if ln.startswith("- ") and current:
+                    items.append(" ".join(current))
+                    current = []
+                current.append(ln)
+            items.append(" ".join(current))
+            blocks.append("\n".join(items))
+        elif lines and lines[0].startswith(".. math::"):
+            continue
+        else:
+            blocks.append(" ".join(lines))
+    return _markdown("\n\n".join(blocks))
 
 
 def write_report(out_dir, results, *, seed, command):
@@ -63,6 +86,10 @@ def write_report(out_dir, results, *, seed, command):
                   ""]
         if res.get("table"):
             lines += [format_table(res["table"]), ""]
+        for note in res.get("notes", []):
+            lines += [f"- {note}"]
+        if res.get("notes"):
+            lines += [""]
         if res.get("detail"):
             lines += ["Per case:", "", format_table(res["detail"]), ""]
         keep = _REPORT_FIGURES.get(name)

@@ -15,7 +15,8 @@ def test_obstacle_task_passes_on_both_sides():
 
 def test_obstacle_centred_case_ends_collision_free(tmp_path):
     result = run_obstacle2d(tmp_path, seed=0, cases=CASES[:1],
-                            variants=("informative", "executed"), plot=False)
+                            variants=("informative", "executed"), sensitivity=None,
+                            plot=False)
     assert (tmp_path / "obstacle2d.json").exists()
     inf = result["variants"]["informative"]["cases"][0]
     # the informative negatives lead to a collision-free rollout within the shape bound

@@ -11,7 +11,8 @@ TINY = dict(
     extrapolation=dict(letter="E", n_sweep=5, n_components=4, max_negative_weight=1.0),
     reversibility=dict(n_pairs=2, n_components=6),
     continuity=dict(n_targets=5, n_components=6),
-    obstacle2d=dict(cases=CASES[:1], variants=("informative",), max_iter=2, n_components=4),
+    obstacle2d=dict(cases=CASES[:1], variants=("informative",), max_iter=2, n_components=4,
+                    sensitivity=None),
     baseline=dict(cases=CASES[:1], letters=("E",), max_iter=2, obstacle_components=4,
                   letter_components=4),
 )
