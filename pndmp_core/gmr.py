@@ -36,6 +36,8 @@ from ._validation import check_array
 __all__ = ["GMRConditioner", "gmr_condition", "gmr_predict"]
 
 _LOG_2PI = np.log(2.0 * np.pi)
+#: queries per block in GMRConditioner.predict (temporaries of a few hundred kB)
+_CHUNK = 2048
 
 
 def _check_indices(indices, n_features, name):
@@ -125,18 +127,19 @@ class GMRConditioner:
         return self.means_out.shape[1]
 
     def _log_resp(self, X_in):
-        """Log responsibilities, component-major: (K, n), and the differences (K, n, n_in).
+        """Log responsibilities (K, n) and the input differences (n_in, K, n).
 
-        Arrays are laid out with the component axis first so that the reductions over
-        components run along the leading axis (element-wise over contiguous rows), which is
-        several times faster in numpy than reducing a short trailing axis.
+        Arrays are feature-major and component-major, with the query axis last: every
+        element-wise operation then runs over contiguous rows of length n, and reductions over
+        components run along a leading axis. (With the short feature axis last, numpy's inner
+        loops have length n_out and are several times slower at 1e5 queries.)
         """
-        diff = X_in[None, :, :] - self.means_in[:, None, :]           # (K, n, n_in)
+        diff = X_in.T[:, None, :] - self.means_in.T[:, :, None]       # (n_in, K, n)
         if self.n_inputs == 1:
-            z2 = np.square(diff[:, :, 0] * self.prec_chol_in[:, 0, :1])
+            z2 = np.square(diff[0] * self.prec_chol_in[:, 0, 0][:, None])
         else:
-            z = np.matmul(diff, self.prec_chol_in)                     # P^T d, row form
-            z2 = np.einsum("kni,kni->kn", z, z)
+            z = np.einsum("ikn,kij->jkn", diff, self.prec_chol_in)     # P^T d
+            z2 = np.einsum("jkn,jkn->kn", z, z)
         log_joint = self.log_norm_in[:, None] - 0.5 * z2              # (K, n)
         top = np.max(log_joint, axis=0)
         with np.errstate(under="ignore"):
@@ -163,24 +166,38 @@ class GMRConditioner:
         covariance : ndarray of shape (n_samples, n_out, n_out)
             Only when ``return_covariance``.
         """
+        n = X_in.shape[0]
+        if n > _CHUNK:
+            # Blocks of queries keep the (n_out, K, block) temporaries in cache; the Python
+            # loop runs over blocks, not samples.
+            parts = [self.predict(X_in[i:i + _CHUNK], return_covariance)
+                     for i in range(0, n, _CHUNK)]
+            if not return_covariance:
+                return np.concatenate(parts, axis=0)
+            return (np.concatenate([p[0] for p in parts], axis=0),
+                    np.concatenate([p[1] for p in parts], axis=0))
         log_h, diff = self._log_resp(X_in)
         h = np.exp(log_h)                                              # (K, n)
-        # conditional means m_k(x) = mu_k^O + coef_k (x - mu_k^I), shape (K, n, n_out)
-        if self.n_inputs == 1:   # a broadcast: batched matmuls with inner size 1 are slow
-            cond_means = diff * self.coef[:, None, :, 0]
+        # conditional means m_k(x) = mu_k^O + coef_k (x - mu_k^I), shape (n_out, K, n)
+        if self.n_inputs == 1:
+            cond_means = self.coef[:, :, 0].T[:, :, None] * diff[0][None]
         else:
-            cond_means = np.matmul(diff, self.coef.transpose(0, 2, 1))
-        cond_means += self.means_out[:, None, :]
-        hm = h[:, :, None] * cond_means
-        mean = hm.sum(axis=0)                                          # (n, n_out)
+            cond_means = np.einsum("koi,ikn->okn", self.coef, diff)
+        cond_means += self.means_out.T[:, :, None]
+        mean = np.einsum("kn,okn->no", h, cond_means)                  # (n, n_out)
         if not return_covariance:
             return mean
-        n_comp, n = h.shape
+        n_comp = h.shape[0]
         n_out = self.n_outputs
-        dev = cond_means - mean[None]                                  # (K, n, n_out)
+        dev = cond_means - mean.T[:, None, :]                          # (n_out, K, n)
+        hdev = h[None] * dev
         cov = (h.T @ self.cond_cov.reshape(n_comp, n_out * n_out)).reshape(n, n_out, n_out)
-        hdev = h[:, :, None] * dev
-        cov += np.matmul(hdev.transpose(1, 2, 0), dev.transpose(1, 0, 2))
+        for a in range(n_out):
+            for b in range(a, n_out):
+                term = np.einsum("kn,kn->n", hdev[a], dev[b])
+                cov[:, a, b] += term
+                if b != a:
+                    cov[:, b, a] += term
         return mean, cov
 
 

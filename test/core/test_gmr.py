@@ -177,3 +177,15 @@ def test_error_messages(kwargs, msg):
     args.update(kwargs)
     with pytest.raises(ValueError, match=re.escape(msg)):
         gmr_predict(**args)
+
+
+def test_blocked_prediction_of_many_queries_matches_small_batches(rng, mixture_factory):
+    w, mu, cov = mixture_factory(rng, 5, 3)
+    X = 3.0 * rng.normal(size=(5000, 1))              # more than one block of queries
+    cond = gmr_condition(w, mu, cov, [0], [1, 2])
+    mean, c = cond.predict(X)
+    pieces = [cond.predict(X[i:i + 700]) for i in range(0, 5000, 700)]
+    assert_allclose(mean, np.concatenate([p[0] for p in pieces]), rtol=1e-14, atol=1e-14)
+    assert_allclose(c, np.concatenate([p[1] for p in pieces]), rtol=1e-14, atol=1e-14)
+    pkg = gmr_pkg.GMM(5, priors=w, means=mu, covariances=cov).predict([0], X)
+    assert_allclose(mean, pkg, rtol=1e-10, atol=1e-10)
