@@ -179,7 +179,8 @@ def test_make_letter_negatives_properties(seed, n_neg, amplitude, width):
         np.testing.assert_allclose(disp - np.outer(disp @ d, d), 0.0, atol=1e-12)
         np.testing.assert_allclose(abs(spec.amplitude), amplitude * size, rtol=1e-9)
         assert np.abs(disp @ spec.direction).max() <= abs(spec.amplitude) + 1e-12
-        assert 0.1 <= spec.center - width / 2 and spec.center + width / 2 <= 0.9
+        # segment inside [0.1, 0.9] (up to round-off: 0.5 - 0.4 < 0.1 in floating point)
+        assert 0.1 - 1e-12 <= spec.center - width / 2 and spec.center + width / 2 <= 0.9 + 1e-12
 
 
 def test_make_letter_negatives_seeds_differ():
