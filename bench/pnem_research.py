@@ -65,8 +65,17 @@ def part_a(n_seeds, n_components=6):
                                      trust=m.trust_engaged_, stalled=m.stalled_,
                                      converged=m.converged_, n_iter=m.n_iter_,
                                      init_cycled=m.init_cycled_,
+                                     stall_safeguards=m.stall_safeguards_,
                                      seconds=time.perf_counter() - t0))
     return rows
+
+
+def _stall_share(rows, key):
+    """Among stalled fits, the share whose failed M-step had safeguard ``key`` active."""
+    stalled = [r for r in rows if r["stalled"]]
+    if not stalled:
+        return float("nan")
+    return sum(r["stall_safeguards"][key] > 0 for r in stalled) / len(stalled)
 
 
 def summarise_a(rows):
@@ -83,6 +92,9 @@ def summarise_a(rows):
                 stalled=sum(r["stalled"] for r in sel) / n,
                 converged=sum(r["converged"] for r in sel) / n,
                 init_cycled=sum(r["init_cycled"] for r in sel) / n,
+                stall_floor=_stall_share(sel, "mass_floor"),
+                stall_cap=_stall_share(sel, "covariance_cap"),
+                stall_trust=_stall_share(sel, "trust_region"),
                 mean_iter=float(np.mean([r["n_iter"] for r in sel])),
                 mean_seconds=float(np.mean([r["seconds"] for r in sel]))))
     return out
@@ -133,7 +145,7 @@ def part_b(n_seeds, n_components=6):
                                      clearance0=c0,
                                      clearance=clearance(p, centre, radius), rmse=rmse,
                                      stalled=bool(m.stalled_), backtracks=m.n_backtracks_,
-                                     n_iter=m.n_iter_,
+                                     n_iter=m.n_iter_, stall_safeguards=m.stall_safeguards_,
                                      cap_engaged=m.cap_engaged_))
     return rows
 

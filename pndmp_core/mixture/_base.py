@@ -236,6 +236,8 @@ class _BaseMixture:
         self.init_n_iter_ = init_info.get("n_iter", 0)
         self.init_cycled_ = init_info.get("cycled", False)
         self.effective_negative_weight_ = negative_weight
+        self.stall_safeguards_ = (getattr(self, "_last_safeguards", None) if self.stalled_
+                                  else None)
         if not self.converged_ and not self.stalled_:
             warnings.warn(
                 f"{type(self).__name__} did not converge in max_iter={self.max_iter} "

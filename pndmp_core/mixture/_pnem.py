@@ -126,6 +126,9 @@ class PNGaussianMixture(_BaseMixture):
         Component-iterations where the covariance cap lowered lambda_k (accepted or not).
     trust_engaged_ : int
         Component-iterations where the trust region projected a mean.
+    stall_safeguards_ : dict or None
+        For a stalled fit, how many components had the mass floor binding, the covariance
+        cap active and the trust region active in the M-step that could not be accepted.
 
     See Also
     --------
@@ -221,6 +224,7 @@ class PNGaussianMixture(_BaseMixture):
     def _prepare(self, U, V, negative_weight, params0, std):
         self.cap_engaged_ = 0
         self.trust_engaged_ = 0
+        self._last_safeguards = None
         if negative_weight == 0 or self.trust_region is None:
             return params0, dict(reference=None)
         if self.trust_region_reference is not None:
@@ -247,6 +251,10 @@ class PNGaussianMixture(_BaseMixture):
             previous=previous, reference=context["reference"], trust_region=self.trust_region)
         self.cap_engaged_ += int(info["cap_active"].sum())
         self.trust_engaged_ += int(info["trust_active"].sum())
+        floor_bound = info["ratio"] >= (1.0 - self.mass_floor) * (1 - 1e-12)
+        self._last_safeguards = dict(mass_floor=int(np.sum(floor_bound & (info["ratio"] > 0))),
+                                     covariance_cap=int(info["cap_active"].sum()),
+                                     trust_region=int(info["trust_active"].sum()))
         return params
 
     def _m_step(self, U, V, negative_weight, state, context):

@@ -179,7 +179,7 @@ def test_one_component_matches_closed_form_fixed_point(rng):
     mu, scat = _signed(lam, ubar, vbar, s_pos, s_neg)       # one component: t = lambda
     # the cap does not bind here (checked independently)
     assert np.linalg.eigvalsh(scipy.linalg.solve(s_pos, scat)).min() > 0.25
-    assert m.converged_
+    assert m.converged_ and m.stall_safeguards_ is None
     assert_allclose(m.means_[0], mu, rtol=1e-10, atol=1e-12)
     assert_allclose(m.covariances_[0], scat, rtol=1e-9, atol=1e-12)
     # pushed away from the negatives relative to lambda = 0 (whose mean is ubar)
@@ -266,6 +266,9 @@ def test_stall_is_reported_as_a_stall():
     assert m.n_iter_ == 0 and len(m.objective_history_) == 1
     assert m.n_backtracks_ == 30
     assert_allclose(m.weights_, [0.9, 0.1], rtol=1e-12)
+    # the right component's ratio t = min(0.6 * 1 / 0.5, 1 - rho) sits on the mass floor; its
+    # negatives have the positives' spread and mean, so the cap is slack (S = S+)
+    assert m.stall_safeguards_ == dict(mass_floor=1, covariance_cap=0, trust_region=0)
 
 
 # ----------------------------------------------------------------------- scoring, state
