@@ -116,7 +116,8 @@ def test_foh_is_exact_for_piecewise_linear_input_on_a_grid_with_short_last_step(
         ref.append(_reference(lin, x[k:k + 2], ref[-1])[-1])
     ref = np.array(ref)
     scale = np.abs(ref).max(axis=0)
-    assert np.all(np.abs(z - ref) <= 1e-9 * scale)
+    # The reference has rtol 1e-11 per segment, 15 segments: allow 1e-10 of the scale.
+    assert np.all(np.abs(z - ref) <= 1e-10 * scale)
 
 
 @pytest.mark.parametrize("method, order", [("foh", 2.0), ("euler", 1.0), ("zoh", 1.0)])

@@ -142,13 +142,19 @@ def test_real_time_units_scale_with_duration():
     assert_allclose(r2.acceleration, r1.acceleration / 4.0, rtol=1e-12, atol=1e-12)
 
 
-def test_velocity_is_the_derivative_of_position():
+def test_velocity_and_acceleration_are_derivatives_of_position():
     times, pos = _synthetic()
     fs = extract_forcing(times, pos)
     r = rollout(fs.start, fs.goal, times, fs.applied)
+    h = times[1] - times[0]
+    # Central differences err by h^2 |y^(3)| / 6; y^(3) is estimated from the acceleration.
+    jerk = np.gradient(r.acceleration, times, axis=0)
     fd = np.gradient(r.position, times, axis=0)
-    # central differences have error h^2 |y'''| / 6; bound it with the data's own scale.
-    assert_allclose(r.velocity[1:-1], fd[1:-1], atol=1e-3 * np.abs(r.velocity).max())
+    assert_allclose(r.velocity[1:-1], fd[1:-1], rtol=0, atol=2 * h**2 * np.abs(jerk).max() / 6)
+    snap = np.gradient(jerk, times, axis=0)
+    fd2 = np.gradient(r.velocity, times, axis=0)
+    assert_allclose(r.acceleration[2:-2], fd2[2:-2], rtol=0,
+                    atol=2 * h**2 * np.abs(snap).max() / 6)
 
 
 def test_amplitude_scaling_on_is_affine_equivariant():
