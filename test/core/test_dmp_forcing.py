@@ -215,3 +215,17 @@ def test_settings_type_error(demo):
     times, pos = demo
     with pytest.raises(TypeError, match=re.escape("settings must be a DMPSettings, got dict.")):
         extract_forcing(times, pos, {"stiffness": 1.0})
+
+
+@pytest.mark.parametrize("n_samples", [3, 4, 6])
+def test_short_demonstration_clips_the_savgol_window(n_samples):
+    # Window 11 is clipped to the largest odd length <= n_samples, the order to window - 1;
+    # a quadratic is still differentiated exactly.
+    times = np.linspace(0.0, 1.0, n_samples)
+    y = np.column_stack([1.0 + 2.0 * times - 3.0 * times**2])
+    v = np.column_stack([2.0 - 6.0 * times])
+    a = np.full((n_samples, 1), -6.0)
+    settings = DMPSettings()
+    fs = extract_forcing(times, y, settings)
+    expected = _analytic_applied(times, y, v, a, settings, y[-1])
+    assert_allclose(fs.applied, expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())
