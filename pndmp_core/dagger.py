@@ -442,7 +442,8 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
     success, first contact, minimum clearance, RMSE to the nearest positive demonstration and
     wall time; stop on success; otherwise add the informative negative (the executor's
     ``Outcome.negative``, else :func:`informative_negative` of its contacts, else the executed
-    path extended by the plan) with the trajectory's own times, and refit with
+    path extended by the plan) with the trajectory's own times, cut at
+    ``trajectory.end_index`` (x = 1; a settling tail is executed but not learned), and refit with
     ``model.partial_fit(negatives=[...])`` (warm-started).
 
     Parameters
@@ -516,7 +517,11 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
                                       negative_weight=query)
                 plan = np.asarray(traj.position, dtype=float)
         outcome = executor.execute(traj)
-        rmse = shape_rmse(plan, positives) if positives else float("nan")
+        # samples past x = 1 (a settling tail, ``Trajectory.end_index``) are executed but not
+        # part of the shape: the negative is extracted over the plan's own duration
+        end = int(getattr(traj, "end_index", -1))
+        end = len(plan) if end < 0 else end + 1
+        rmse = shape_rmse(plan[:end], positives) if positives else float("nan")
         shape_ok = shape_bound is None or rmse <= shape_bound
         done = outcome.success or not shape_ok or it == max_iter
         if not done:
@@ -531,7 +536,7 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
             else:
                 neg = plan.copy()
                 neg[: len(outcome.executed_path)] = outcome.executed_path
-            negatives.append((np.asarray(traj.t, dtype=float).copy(), neg))
+            negatives.append((np.asarray(traj.t, dtype=float)[:end].copy(), neg[:end]))
             model.partial_fit(negatives=[negatives[-1]])
             previous_plan, previous_depth = plan, _max_depth(outcome.contacts)
         record = IterationRecord(

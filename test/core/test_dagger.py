@@ -219,7 +219,8 @@ def test_dagger_stops_at_once_when_the_first_rollout_is_clear():
     assert result.negatives == [] and result.model is model
     rec = result.iterations[0]
     assert rec.iteration == 1 and rec.success and rec.first_contact is None
-    np.testing.assert_allclose(rec.shape_rmse, shape_rmse(rec.trajectory.position,
+    end = rec.trajectory.end_index + 1  # the shape is judged up to x = 1 (no settling tail)
+    np.testing.assert_allclose(rec.shape_rmse, shape_rmse(rec.trajectory.position[:end],
                                                           _both_sides()))
 
 
@@ -242,11 +243,12 @@ def test_dagger_adds_one_negative_per_failure_and_records_it(negative):
     if not first.success:
         out = first.outcome
         t, neg = result.negatives[0]
-        np.testing.assert_array_equal(t, first.trajectory.t)
+        end = first.trajectory.end_index + 1  # learned up to x = 1, not the settling tail
+        np.testing.assert_array_equal(t, first.trajectory.t[:end])
         if negative == "informative":
-            np.testing.assert_allclose(neg, out.negative)
+            np.testing.assert_allclose(neg, out.negative[:end])
         else:
-            np.testing.assert_allclose(neg, first.trajectory.position)
+            np.testing.assert_allclose(neg, first.trajectory.position[:end])
         np.testing.assert_allclose(first.min_clearance, out.min_clearance)
         np.testing.assert_array_equal(first.first_contact, out.contacts[0].point)
 
