@@ -130,7 +130,7 @@ def _plot(out_dir, task, lambdas, paths, sweep, top):
         return []
     from .letters import _draw_task
 
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.8))
+    fig, axes = plt.subplots(1, 2, figsize=(9.5, 3.8), constrained_layout=True)
     ax = axes[0]
     _draw_task(ax, task)
     cmap = plt.get_cmap("viridis")
