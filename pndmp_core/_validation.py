@@ -49,7 +49,9 @@ def check_array(X, name, *, ndim=2, finite=True, min_rows=1, dtype=float):
     try:
         arr = np.array(X, dtype=dtype, copy=True)
     except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name} must be a numeric array, got {type(X).__name__} ({exc}).") from None
+        raise TypeError(
+            f"{name} must be a numeric array, got {type(X).__name__} ({exc})."
+        ) from None
     if arr.ndim != ndim:
         raise ValueError(f"{name} must be a {ndim}-D array, got shape {arr.shape}.")
     if ndim >= 1 and arr.shape[0] < min_rows:

@@ -33,6 +33,7 @@ from typing import Any, Optional, Protocol, runtime_checkable
 import numpy as np
 
 from ._validation import check_array, check_option, check_scalar
+from .demonstration import demo_positions
 
 __all__ = [
     "Contact",
@@ -173,8 +174,9 @@ class DaggerResult:
     iterations : list of IterationRecord
     model : PNDMP
         The (refitted) model; the same object that was passed in.
-    negatives : list of (times, positions)
-        The negatives added by the loop, in the order they were added.
+    negatives : list of dict
+        The negatives added by the loop, in the order they were added, as demonstration
+        mappings ``{"times", "positions", "start", "goal"}`` (the planned start and goal).
     """
 
     success: bool
@@ -276,13 +278,6 @@ def informative_negative(planned, contacts, *, push=1.0, window=30, executed=Non
 
 # --------------------------------------------------------------------------- shape guard
 
-def _demo_positions(demo):
-    """Positions (M, D) of a demo given as an array or a (times, positions) tuple."""
-    if isinstance(demo, tuple):
-        return np.asarray(demo[1], dtype=float)
-    return np.asarray(demo, dtype=float)
-
-
 def _resample(path, n):
     """Resample ``path`` (M, D) to ``n`` points uniformly in normalised time (linear)."""
     m = path.shape[0]
@@ -313,7 +308,7 @@ def shape_rmse(path, positives):
     path = check_array(path, "path", ndim=2, min_rows=2)
     best = np.inf
     for demo in positives:
-        pos = _resample(_demo_positions(demo), path.shape[0])
+        pos = _resample(demo_positions(demo), path.shape[0])
         best = min(best, float(np.sqrt(np.mean(np.sum((path - pos) ** 2, axis=1)))))
     return float("nan") if best == np.inf else best
 
@@ -536,7 +531,9 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
             else:
                 neg = plan.copy()
                 neg[: len(outcome.executed_path)] = outcome.executed_path
-            negatives.append((np.asarray(traj.t, dtype=float)[:end].copy(), neg[:end]))
+            # the planned goal, not the point where the nominal plan ended (y(x=1) != g)
+            negatives.append({"times": np.asarray(traj.t, dtype=float)[:end].copy(),
+                              "positions": neg[:end], "start": start, "goal": goal})
             model.partial_fit(negatives=[negatives[-1]])
             previous_plan, previous_depth = plan, _max_depth(outcome.contacts)
         record = IterationRecord(

@@ -40,6 +40,7 @@ from ._validation import (
 from .dmp import (DMPSettings, amplitude_factors, extract_forcing, phase, rollout,
                   scaled_dimensions, time_grid)
 from .extrapolation import fit_lambda_path
+from .demonstration import Demonstration, as_demonstration
 from .gmr import gmr_condition
 from .trajectory import Trajectory
 
@@ -49,25 +50,6 @@ logger = logging.getLogger(__name__)
 
 _FORCE_TARGETS = ("applied", "raw")
 _INTEGRATORS = ("foh", "euler")
-
-
-def _as_demonstration(demo, name, dt):
-    """Return ``(times (M,), positions (M, D))`` from an array or a ``(times, positions)`` pair."""
-    if isinstance(demo, tuple) and len(demo) == 2:
-        times = check_array(demo[0], f"{name} times", ndim=1, min_rows=2)
-        positions = check_array(demo[1], f"{name} positions", ndim=2, min_rows=2)
-        if len(times) != len(positions):
-            raise ValueError(
-                f"{name} times must have one entry per position, got {len(times)} times for "
-                f"{len(positions)} positions."
-            )
-        if np.any(np.diff(times) <= 0):
-            raise ValueError(f"{name} times must increase strictly, got a non-increasing step.")
-    else:
-        positions = check_array(demo, name, ndim=2, min_rows=2)
-        step = 1.0 / (len(positions) - 1) if dt is None else dt
-        times = np.arange(len(positions)) * step
-    return times - times[0], positions
 
 
 def _resample(times, positions, n_points):
@@ -234,25 +216,26 @@ class PNDMP:
 
     # ------------------------------------------------------------------ fitting
     def _demonstrations(self, demos, name, dt, n_dims):
-        """Validate and resample demonstrations: list of (times, positions), n_dims."""
+        """Validate and resample demonstrations: list of Demonstration, n_dims."""
         out = []
         for i, demo in enumerate(demos):
-            times, positions = _as_demonstration(demo, f"{name}[{i}]", dt)
-            if n_dims is not None and positions.shape[1] != n_dims:
+            d = as_demonstration(demo, f"{name}[{i}]", dt=dt)
+            if n_dims is not None and d.positions.shape[1] != n_dims:
                 raise ValueError(
                     f"{name}[{i}] must have {n_dims} dimensions like the first positive "
-                    f"demonstration, got {positions.shape[1]}."
+                    f"demonstration, got {d.positions.shape[1]}."
                 )
-            n_dims = positions.shape[1]
-            out.append(_resample(times, positions, self.n_points))
+            n_dims = d.positions.shape[1]
+            times, positions = _resample(d.times, d.positions, self.n_points)
+            out.append(Demonstration(times, positions, d.start, d.goal))
         return out, n_dims
 
     def _force_samples(self, demos):
         """Force samples ``[s, target]`` of shape (n_points, 1 + D) per demonstration."""
         samples = []
-        for times, positions in demos:
-            forcing = extract_forcing(times, positions, self.settings_,
-                                      scaled=self.scaled_dims_)
+        for d in demos:
+            forcing = extract_forcing(d.times, d.positions, self.settings_, start=d.start,
+                                      goal=d.goal, scaled=self.scaled_dims_)
             target = forcing.applied if self.force_target == "applied" else forcing.force
             samples.append(np.column_stack([forcing.phase, target]))
         return samples
@@ -273,11 +256,15 @@ class PNDMP:
         Parameters
         ----------
         positives : sequence of demonstrations
-            Each an array of shape (n_samples, n_dims), sampled uniformly (step ``dt``), or a
+            Each an array of shape (n_samples, n_dims), sampled uniformly (step ``dt``), a
             tuple ``(times (n_samples,), positions (n_samples, n_dims))`` with times in
-            seconds. Resampled to ``n_points`` uniform times.
+            seconds, a mapping with ``positions`` and optional ``times``/``start``/``goal``,
+            or a Trajectory (see :mod:`pndmp_core.demonstration`). Resampled to
+            ``n_points`` uniform times; forces are extracted with the demonstration's own
+            start, goal and duration.
         negatives : sequence of demonstrations, default=()
-            Failed executions, same form and dimension.
+            Failed executions, same forms and dimension; give a failed rollout its planned
+            goal (a Trajectory carries it).
         dt : float or None, default=None
             Sampling step in seconds of demonstrations given without times; None means each
             such demonstration lasts 1 s.
@@ -299,16 +286,16 @@ class PNDMP:
         # amplitude scaling: one mask for the model, the dimensions that every positive
         # demonstration moves by more than scaling_threshold times its extent
         scaled = np.ones(n_dims, dtype=bool)
-        for _, y in pos:
-            extent = float(np.max(np.ptp(y, axis=0)))
-            scaled &= scaled_dimensions(y[0], y[-1], extent, settings)
+        for d in pos:
+            extent = float(np.max(np.ptp(d.positions, axis=0)))
+            scaled &= scaled_dimensions(d.start, d.goal, extent, settings)
         self.settings_ = settings
         self.scaled_dims_ = scaled
         self.n_dims_ = n_dims
-        self.duration_ = float(np.mean([t[-1] for t, _ in pos]))
+        self.duration_ = float(np.mean([d.duration for d in pos]))
         self.positive_samples_ = self._force_samples(pos)
         self.negative_samples_ = self._force_samples(neg)
-        self.positive_paths_ = [y for _, y in pos]
+        self.positive_paths_ = [d.positions for d in pos]
         self._fit_path(reference=None)
         return self
 
@@ -327,7 +314,7 @@ class PNDMP:
         pos = self._force_samples(pos_demos)
         self.positive_samples_ = self.positive_samples_ + pos
         self.negative_samples_ = self.negative_samples_ + self._force_samples(neg_demos)
-        self.positive_paths_ = self.positive_paths_ + [y for _, y in pos_demos]
+        self.positive_paths_ = self.positive_paths_ + [d.positions for d in pos_demos]
         lambda0 = self.path_.at(0.0)
         self._fit_path(reference=None if pos else lambda0, warm=lambda0 if pos else None)
         return self

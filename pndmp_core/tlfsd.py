@@ -44,6 +44,7 @@ import numbers
 import numpy as np
 from scipy.linalg import solveh_banded
 
+from .demonstration import as_demonstration
 from ._validation import NotFittedError, check_array, check_scalar
 from .gmr import gmr_predict
 from .trajectory import Trajectory
@@ -155,15 +156,8 @@ def tlfsd_solve(mu_s, cov_s, start, goal, smoothing, mu_f=None, cov_f=None, weig
 # --------------------------------------------------------------------------- estimator
 
 def _as_demo(demo, name):
-    if isinstance(demo, tuple) and len(demo) == 2:
-        times = check_array(demo[0], f"{name} times", ndim=1, min_rows=2)
-        pos = check_array(demo[1], f"{name} positions", ndim=2, min_rows=2)
-        if len(times) != len(pos):
-            raise ValueError(f"{name} times must have one entry per position, got "
-                             f"{len(times)} times for {len(pos)} positions.")
-        return times - times[0], pos
-    pos = check_array(demo, name, ndim=2, min_rows=2)
-    return np.linspace(0.0, 1.0, len(pos)), pos
+    d = as_demonstration(demo, name)
+    return d.times, d.positions
 
 
 def _joint_samples(demos, n_points):

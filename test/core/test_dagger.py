@@ -242,7 +242,9 @@ def test_dagger_adds_one_negative_per_failure_and_records_it(negative):
     first = result.iterations[0]
     if not first.success:
         out = first.outcome
-        t, neg = result.negatives[0]
+        t, neg = result.negatives[0]["times"], result.negatives[0]["positions"]
+        # the negative carries the planned goal, not the point where the plan ended
+        np.testing.assert_array_equal(result.negatives[0]["goal"], first.trajectory.goal)
         end = first.trajectory.end_index + 1  # learned up to x = 1, not the settling tail
         np.testing.assert_array_equal(t, first.trajectory.t[:end])
         if negative == "informative":
