@@ -195,7 +195,7 @@ def _raised_cosine(offsets, half_width):
     return 0.5 * (1.0 + np.cos(np.pi * u))
 
 
-def informative_negative(planned, contacts, *, push=1.0, window=30, executed=None):
+def informative_negative(planned, contacts, *, push=0.5, window=30, executed=None):
     """Build the informative negative of a failed rollout (spec 7).
 
     The path (``executed`` extended by ``planned`` from where it was cut, or ``planned``) is
@@ -215,9 +215,11 @@ def informative_negative(planned, contacts, *, push=1.0, window=30, executed=Non
         The planned path (the rollout's own plan).
     contacts : sequence of Contact
         Contacts of the rollout (indices into the path). Must not be empty.
-    push : float, default=1.0
+    push : float, default=0.5
         Displacement as a fraction of each contact's depth (> 0). Measured on the obstacle2d
-        cases (K = 8, lambda = 0.6, no covariance cap): push 1.0 solved 4 of 4, 0.5 solved 2.
+        cases (lambda = 0.6, no covariance cap, negatives with their planned goal) over
+        K in {6, 8, 10} x window in {30, 50}: push 0.5 solved 15 of 24 case runs, push 1.0
+        solved 8 of 24 (it clears the obstacle but breaks the shape bound more often).
     window : int, default=30
         Half-width of the smooth window in samples (>= 1); a narrow window puts the negative's
         forces out of every mixture component's reach (spec 7).
@@ -339,7 +341,7 @@ class CircleObstacleExecutor:
     """
 
     def __init__(self, centers, radii, *, margin=0.0, stop_at_contact=False,
-                 build_negative=True, push=1.0, window=30):
+                 build_negative=True, push=0.5, window=30):
         centers = np.atleast_2d(np.asarray(centers, dtype=float))
         self.centers = check_array(centers, "centers", ndim=2)
         radii = np.broadcast_to(np.asarray(radii, dtype=float), (self.centers.shape[0],))

@@ -145,7 +145,7 @@ def own_output_negative(positives, *, negative_weight=0.6, seed=0, n_points=200,
 
 def run_obstacle2d(out_dir, seed=0, repeats=None, *, n_positives=8, cases=CASES,
                    variants=tuple(VARIANTS), negative_weight=0.6, n_components=8,
-                   max_iter=8, margin=0.1, push=1.0, window=30, shape_bound=1.5,
+                   max_iter=8, margin=0.1, push=0.5, window=30, shape_bound=1.5,
                    n_points=200, sensitivity=((6, 8, 10), (30, 50)), plot=True,
                    progress=None):
     """Run DAgger on the obstacle cases; write ``obstacle2d.json`` and figures.
