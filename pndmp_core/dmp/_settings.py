@@ -55,7 +55,13 @@ class DMPSettings:
         <= the number of samples for short demonstrations.
     savgol_order : int, default=4
         Savitzky-Golay polynomial order (>= 2 because the second derivative is needed, and
-        < ``savgol_window``; clipped to window - 1 together with the window).
+        < ``savgol_window``; clipped to window - 1 together with the window). The default 11/4
+        was chosen on the letters B, E, Q, T, X (50 demos, ``bench/dmp_reproduction.py`` and
+        a scan of window 5-21, order 2-5): reproduction with the own forcing and the demo's
+        initial velocity 0.045 % (max 0.094 %) of the extent, against 0.060 % (0.092 %) for
+        ``"gradient"``, with half its noise gain on s f (1.2e4 vs 2.5e4 per unit of position
+        noise); order 3 at window 11 is biased (0.30 %), window 21 too (order 4: 0.57 % from
+        rest).
 
     Raises
     ------
