@@ -6,11 +6,12 @@ radians, times in seconds. Contacts carry normals from the robot into the obstac
 """
 from ._bridge import PandaExecutor, SimBridgeCore
 from ._camera import OverheadCamera
+from ._frame import TaskFrame
 from ._playback import PlaybackResult, WaypointContact, play_path, solve_ik, solve_path_ik
 from ._scene import DOWN_EULER, GraspScene, SceneConfig, cell_center
 
 __all__ = [
     "GraspScene", "SceneConfig", "cell_center", "DOWN_EULER",
     "play_path", "solve_ik", "solve_path_ik", "PlaybackResult", "WaypointContact",
-    "OverheadCamera", "SimBridgeCore", "PandaExecutor",
+    "OverheadCamera", "SimBridgeCore", "PandaExecutor", "TaskFrame",
 ]

@@ -87,7 +87,8 @@ class SimBridgeCore:
 
     # ------------------------------------------------------------------ API
     def execute(self, times, positions, orientation=None, mode="kinematic", *, carry=False,
-                fingers=None, stop_on_contact=None, ignore_fingers_bottle=False):
+                fingers=None, stop_on_contact=None, ignore_fingers_bottle=False,
+                safety_margin=0.0):
         """Play a grasp-target trajectory and report the outcome.
 
         Parameters
@@ -107,6 +108,9 @@ class SimBridgeCore:
             Default: False for kinematic (every contact known), True for physics.
         ignore_fingers_bottle : bool, default=False
             Do not count finger contacts with the free bottle.
+        safety_margin : float, default=0.0
+            Required clearance (m); closer waypoints are contacts with the clearance deficit as
+            depth (0: penetrations only).
 
         Returns
         -------
@@ -124,7 +128,8 @@ class SimBridgeCore:
                              f"{times.shape}.")
         res = play_path(self.scene, positions, self._orientations(orientation, len(positions)),
                         mode=mode, carry=carry, fingers=fingers, stop_on_contact=stop_on_contact,
-                        ignore_fingers_bottle=ignore_fingers_bottle)
+                        ignore_fingers_bottle=ignore_fingers_bottle,
+                        safety_margin=safety_margin)
         contacts = [Contact(index=wc.index, point=wc.point, normal=wc.normal, depth=wc.depth)
                     for wc in res.contacts]
         n = res.executed_path.shape[0]
@@ -135,6 +140,7 @@ class SimBridgeCore:
             "contact_links": [wc.robot_link for wc in res.contacts],
             "contact_obstacles": [wc.obstacle for wc in res.contacts],
             "max_depth": max((wc.depth for wc in res.contacts), default=0.0),
+            "safety_margin": safety_margin,
             "clearance": res.clearance,
         }
         return Outcome(success=not contacts, executed_path=res.executed_path.copy(),
@@ -157,8 +163,8 @@ class SimBridgeCore:
 class PandaExecutor:
     """DAgger executor (``pndmp_core.dagger.Executor``) over a :class:`SimBridgeCore`.
 
-    Every call first runs ``prepare(bridge, trajectory)`` (when given) to put the world in the
-    rollout's start state, then plays the trajectory and, for a failed rollout, builds the
+    Every call first runs ``prepare(bridge, world_positions)`` (when given) to put the world in
+    the rollout's start state, then plays the trajectory and, for a failed rollout, builds the
     informative negative from its contacts (spec 7).
 
     Parameters
@@ -168,7 +174,8 @@ class PandaExecutor:
     carry : bool, default=False
     fingers : float, optional
     prepare : callable, optional
-        ``prepare(bridge, trajectory)``, e.g. put the arm at the start and the bottle in hand.
+        ``prepare(bridge, positions)`` with the world-frame plan (n_steps, 3), e.g. put the arm
+        at the start and the bottle in hand.
     push : float, default=0.5
         Fraction of the contact depth by which the negative is displaced into the obstacle.
     window : int, default=30
@@ -176,10 +183,16 @@ class PandaExecutor:
     min_push : float, default=0.01
         The displacement of each contact is at least this (m): a graze of 0.1 mm must still
         say where the failure is (the clearance deficit includes the wanted margin).
+    safety_margin : float, default=0.0
+        Required clearance (m): closer is a failure whose contacts carry the deficit.
+    frame : TaskFrame, optional
+        The trajectories are planned in this frame: they are mapped to the world to be played,
+        and the outcome (executed path, contact points and normals, negative) is mapped back,
+        so that the DAgger loop works in the planning frame.
     """
 
     def __init__(self, bridge, *, mode="kinematic", carry=False, fingers=None, prepare=None,
-                 push=0.5, window=30, min_push=0.01):
+                 push=0.5, window=30, min_push=0.01, safety_margin=0.0, frame=None):
         self.bridge = bridge
         self.mode = mode
         self.carry = carry
@@ -188,15 +201,29 @@ class PandaExecutor:
         self.push = push
         self.window = window
         self.min_push = min_push
+        self.frame = frame
+        self.safety_margin = safety_margin
         self.outcomes = []
+        self.world_outcomes = []
 
     def execute(self, trajectory):
         """Play ``trajectory`` (``.t`` (n,), ``.position`` (n, 3)) and return an Outcome."""
-        if self.prepare is not None:
-            self.prepare(self.bridge, trajectory)
         plan = np.asarray(trajectory.position, float)
-        outcome = self.bridge.execute(trajectory.t, plan, mode=self.mode, carry=self.carry,
-                                      fingers=self.fingers)
+        world_plan = plan if self.frame is None else self.frame.to_world(plan)
+        if self.prepare is not None:
+            self.prepare(self.bridge, world_plan)
+        outcome = self.bridge.execute(trajectory.t, world_plan, mode=self.mode,
+                                      carry=self.carry, fingers=self.fingers,
+                                      safety_margin=self.safety_margin)
+        self.world_outcomes.append(outcome)
+        if self.frame is not None:
+            f = self.frame
+            outcome = Outcome(
+                success=outcome.success, executed_path=f.to_task(outcome.executed_path),
+                times=outcome.times,
+                contacts=[Contact(c.index, f.to_task(c.point), f.vector_to_task(c.normal),
+                                  c.depth) for c in outcome.contacts],
+                min_clearance=outcome.min_clearance, negative=None, info=outcome.info)
         if outcome.contacts:
             scaled = [Contact(c.index, c.point, c.normal,
                               max(c.depth, self.min_push / self.push))

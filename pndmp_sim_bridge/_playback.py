@@ -43,7 +43,7 @@ class WaypointContact:
     normal : ndarray of shape (3,)
         Unit vector from the robot into the obstacle.
     depth : float
-        Penetration depth (>= 0), m.
+        Clearance deficit (>= 0), m: the penetration depth plus the safety margin.
     robot_link : str
         Robot link name, or ``"bottle(carried)"``.
     obstacle : str
@@ -200,44 +200,58 @@ def _obstacles(scene, carrying):
     return obs
 
 
-def _contacts_and_clearance(scene, index, carrying, margin, ignore_fingers_bottle):
-    """Deepest contact (or None) and the signed clearance at the current state."""
+def _contacts_and_clearance(scene, index, carrying, margin, ignore_fingers_bottle,
+                            safety_margin=0.0):
+    """Deepest contact (or None) and the signed clearance at the current state.
+
+    A contact is a penetration (``getContactPoints`` after ``performCollisionDetection``) or,
+    with ``safety_margin > 0``, a clearance below the margin (``getClosestPoints``); its depth is
+    the clearance deficit ``safety_margin - signed distance``.
+    """
     c = scene.client
     c.performCollisionDetection()
     best = None
-    clearance = margin
+    nearest = None          # (distance, closest-point record, label, obstacle name)
     groups = [(scene.robot, None)]
     if carrying:
         groups.append((scene.bottle, "bottle(carried)"))
+    query = max(margin, safety_margin)
+
+    def skip(label, name, link, min_link):
+        if label is not None:
+            return False
+        if name == "table" and link < min_link:
+            return True
+        return name == "bottle" and ignore_fingers_bottle and link in FINGER_JOINTS
+
     for body, label in groups:
         for name, obstacle, min_link in _obstacles(scene, carrying):
             if label is not None and name == "table":
                 continue   # the carried bottle starts and ends on its support
             for cp in c.getContactPoints(bodyA=body, bodyB=obstacle):
-                link = cp[3]
-                if label is None and name == "table" and link < min_link:
-                    continue
-                if label is None and name == "bottle" and ignore_fingers_bottle \
-                        and link in FINGER_JOINTS:
-                    continue
                 d = cp[8]
-                if d >= 0.0:
+                if d >= 0.0 or skip(label, name, cp[3], min_link):
                     continue
-                if best is None or -d > best.depth:
+                if best is None or safety_margin - d > best.depth:
                     best = WaypointContact(
                         index=index, point=np.array(cp[5]), normal=-np.array(cp[7]),
-                        depth=float(-d),
-                        robot_link=_link_name(scene, link, label),
-                        obstacle=name)
-            pts = c.getClosestPoints(body, obstacle, distance=margin)
-            for cp in pts:
-                link = cp[3]
-                if label is None and name == "table" and link < min_link:
+                        depth=float(safety_margin - d),
+                        robot_link=_link_name(scene, cp[3], label), obstacle=name)
+            for cp in c.getClosestPoints(body, obstacle, distance=query):
+                if skip(label, name, cp[3], min_link):
                     continue
-                if label is None and name == "bottle" and ignore_fingers_bottle \
-                        and link in FINGER_JOINTS:
-                    continue
-                clearance = min(clearance, float(cp[8]))
+                if nearest is None or cp[8] < nearest[0]:
+                    nearest = (float(cp[8]), cp, label, name)
+    clearance = margin if nearest is None else min(margin, nearest[0])
+    if best is None and nearest is not None and nearest[0] < safety_margin:
+        d, cp, label, name = nearest
+        normal = -np.array(cp[7])
+        if np.linalg.norm(normal) < 0.5:       # degenerate: aim from A's point to B's point
+            normal = np.array(cp[6]) - np.array(cp[5])
+            normal = normal / max(np.linalg.norm(normal), 1e-12)
+        best = WaypointContact(index=index, point=np.array(cp[5]), normal=normal,
+                               depth=float(safety_margin - d),
+                               robot_link=_link_name(scene, cp[3], label), obstacle=name)
     return best, clearance
 
 
@@ -249,7 +263,7 @@ def _link_name(scene, link, label):
 
 def play_path(scene, positions, orientations, *, mode="kinematic", carry=False,
               fingers=None, stop_on_contact=None, clearance_margin=0.05, substeps=8,
-              ignore_fingers_bottle=False):
+              ignore_fingers_bottle=False, safety_margin=0.0):
     """Play a grasp-target path on the scene's Panda and record contacts per waypoint.
 
     Parameters
@@ -274,6 +288,9 @@ def play_path(scene, positions, orientations, *, mode="kinematic", carry=False,
         Physics steps (1/240 s each) per waypoint.
     ignore_fingers_bottle : bool, default=False
         Do not count finger contacts with the free bottle (while closing on it).
+    safety_margin : float, default=0.0
+        Required clearance (m): a waypoint closer than this to an obstacle is a contact whose
+        depth is the clearance deficit ``safety_margin - distance`` (0: penetrations only).
 
     Returns
     -------
@@ -327,7 +344,7 @@ def play_path(scene, positions, orientations, *, mode="kinematic", carry=False,
         joints[k] = scene.arm_positions() if mode == "physics" else q
         ik_err[k] = plan_err[k]
         contact, clearance[k] = _contacts_and_clearance(
-            scene, k, carry, clearance_margin, ignore_fingers_bottle)
+            scene, k, carry, clearance_margin, ignore_fingers_bottle, safety_margin)
         if contact is not None:
             contacts.append(contact)
             if stop_on_contact:
