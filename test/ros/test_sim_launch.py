@@ -43,10 +43,13 @@ GOAL = np.array([0.55, 0.0, 0.07])
 
 
 def _demo(k, n=60, duration=2.0):
+    """Demonstrations that differ (height of the arc, side): PNEM needs spread to move."""
     t = np.linspace(0.0, duration, n)
     s = t / duration
-    p = START + (GOAL - START) * (10 * s**3 - 15 * s**4 + 6 * s**5)[:, None]
-    p[:, 2] += 0.08 * np.sin(np.pi * s) + 0.004 * k
+    u = 10 * s**3 - 15 * s**4 + 6 * s**5
+    p = START + (GOAL - START) * u[:, None]
+    p[:, 2] += (0.08 + 0.02 * k) * np.sin(np.pi * u)
+    p[:, 1] += (0.06 + 0.01 * k) * (-1) ** k * np.sin(np.pi * u)
     return t, p
 
 
@@ -152,8 +155,10 @@ class TestSimLaunch(unittest.TestCase):
 
         def changed():
             second[0] = cv.path_to_arrays(self._plan(plan))
-            return (len(second[0].positions) == len(first.positions)
-                    and np.abs(second[0].positions - first.positions).max() > 1e-4)
+            n = min(len(second[0].positions), len(first.positions))
+            return n > 0 and (len(second[0].positions) != len(first.positions)
+                              or np.abs(second[0].positions[:n]
+                                        - first.positions[:n]).max() > 1e-4)
 
         self._wait(changed, 30, "a changed plan")
 
