@@ -30,7 +30,7 @@ class DemoCollector(CoreNode):
         super().__init__("demo_collector", **kwargs)
         p = self.declare_node_parameters("demo_collector")
         data_dir = os.path.expanduser(p["data_dir"])
-        model_path = p["model_path"] or os.path.join(data_dir, "model.json")
+        model_path = os.path.expanduser(p["model_path"] or os.path.join(data_dir, "model.json"))
         self.store = DemoStore.open_dir(data_dir)
         self.core = DemoCollectorCore(
             self.store, model_path=model_path, factory=self.factory, publish=self.publish,
