@@ -409,7 +409,7 @@ OBSTACLE_PENETRATION = 0.01  # m, how far the obstacle's top reaches into the pl
 
 
 def obstacle_demo(out_dir=None, seed=0, max_iter=6, *, gui=False, negative_weight=0.6,
-                  n_demos=6, progress_stream=None):
+                  n_demos=6, obstacle_at=0.5, progress_stream=None):
     """DAgger around an unmodelled box obstacle on the Panda's learned reach (spec 8, item 4).
 
     The expert reaches run over the grid box from its left column to its right one, with
@@ -417,6 +417,12 @@ def obstacle_demo(out_dir=None, seed=0, max_iter=6, *, gui=False, negative_weigh
     plain (lambda = 0) plan, its top ``OBSTACLE_PENETRATION`` above the closed fingertips'
     path there; every colliding rollout becomes an informative negative and the model is
     refitted until the reach is collision-free with the safety margin.
+
+    Measured (seed 0, pndmp_core as of this commit): not cleared within 6 iterations; the
+    clearance moved erratically between -14 and -8 mm (1 cm obstacle), and between +0.5 and
+    -3.4 mm for a 2 mm graze, while the PNEM fits on the lambda path stalled
+    (``stalled_``, 0 iterations) and the lambda = 0 EM fit of these reach demonstrations did
+    not converge. The lambda = 0 baseline repeats the same collision.
 
     Returns
     -------
@@ -441,7 +447,7 @@ def obstacle_demo(out_dir=None, seed=0, max_iter=6, *, gui=False, negative_weigh
     goal = np.r_[cfg.cell_center(5), OBSTACLE_REACH_HEIGHT]
     frame = TaskFrame(start, goal)
     plain = frame.to_world(base.generate(frame.to_task(start), frame.to_task(goal)).position)
-    mid = plain[len(plain) // 2]
+    mid = plain[int(round(obstacle_at * (len(plain) - 1)))]
     fingertip = 0.011                    # closed fingertips below the grasp target, m
     top = mid[2] - fingertip + OBSTACLE_PENETRATION
     half = (0.025, 0.025, top / 2)
