@@ -21,12 +21,16 @@ test: venv
 	$(PY) -m flake8 pndmp_core pndmp_ros pndmp_sim_bridge launch bench test
 	$(PY) -m pytest -q test
 
+# the paper's headline experiment in simulation (detect, plan, DAgger until the bottle is
+# moved without a collision), then the letters demo; --force: `make demo` may be re-run
 demo: venv
-	$(VENV)/bin/pndmp demo letters --out $(OUT)/demo
+	$(VENV)/bin/pndmp demo grasp --out $(OUT)/demo/grasp --force
+	$(VENV)/bin/pndmp demo letters --out $(OUT)/demo/letters --force
 
 bench: venv
 	$(PY) -m pip install --quiet -e ".[$(EXTRAS),bench]"
 	$(PY) bench/core.py
+	$(PY) bench/sim.py
 
 clean:
 	rm -rf $(VENV) $(OUT) *.egg-info

@@ -43,6 +43,7 @@ setup(
     maintainer_email="pndmp-dev@example.com",
     description="Positive-and-negative-demonstration DMP (PNDMP) for ROS 2 Jazzy.",
     license="Apache-2.0",
+    tests_require=["pytest"],  # colcon test runs pytest only when this is set
     entry_points={
         "console_scripts": [
             "pndmp = pndmp_core.cli:main",

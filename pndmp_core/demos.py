@@ -4,7 +4,9 @@
 demonstrations and two reproducible negatives (a positive with a smooth local deformation,
 :func:`pndmp_core.datasets.make_letter_negatives`), then recovers the letter for three values
 of the negative weight through the lambda path, and reports how far each recovered letter is
-from the negatives and from the positives.
+from the negatives (RMSE over each negative's deformed segment, where the failure is) and
+from the nearest positive; the task and the distances are those of ``pndmp experiment
+letters`` (:mod:`pndmp_core.experiments.letters`).
 """
 from __future__ import annotations
 
@@ -16,31 +18,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .dagger import shape_rmse
-from .datasets import LETTERS_DT, load_letters, make_letter_negatives
+from .experiments.letters import letter_task, trajectory_distances
 from .pndmp import PNDMP
 
-__all__ = ["letters_demo", "path_distance"]
+__all__ = ["letters_demo"]
 
 logger = logging.getLogger(__name__)
-
-
-def path_distance(path, others):
-    """Mean over the samples of ``path`` of the distance to the nearest point of ``others``.
-
-    Parameters
-    ----------
-    path : ndarray of shape (n_steps, n_dims)
-    others : sequence of ndarray of shape (n_i, n_dims)
-
-    Returns
-    -------
-    float
-        Position units.
-    """
-    pts = np.vstack(others)
-    d2 = np.sum((path[:, None, :] - pts[None, :, :]) ** 2, axis=2)
-    return float(np.sqrt(d2.min(axis=1)).mean())
 
 
 def letters_demo(out_dir, *, seed=0, letter="B", n_components=12, negative_weight=0.5,
@@ -72,29 +55,29 @@ def letters_demo(out_dir, *, seed=0, letter="B", n_components=12, negative_weigh
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    positives = [y for _, y in load_letters(letter, data_dir=data_dir, n_demos=10)]
-    negatives, specs = make_letter_negatives(positives, 2, random_state=seed)
+    task = letter_task(letter, seed=seed, data_dir=data_dir)
+    positives = [y for _, y in task["positives"]]
+    negatives = [y for _, y in task["negatives"]]
     model = PNDMP(n_components=n_components, negative_weight=negative_weight,
                   random_state=seed)
     t0 = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        model.fit(positives, negatives, dt=LETTERS_DT)
+        model.fit(task["positives"], task["negatives"])
     fit_seconds = time.perf_counter() - t0
-    start = np.mean([p[0] for p in positives], axis=0)
-    goal = np.mean([p[-1] for p in positives], axis=0)
     rows = []
     trajectories = {}
     for lam in query_weights:
         t1 = time.perf_counter()
-        traj = model.generate(start, goal, negative_weight=float(lam))
+        traj = model.generate(task["start"], task["goal"], negative_weight=float(lam))
         gen_ms = 1e3 * (time.perf_counter() - t1)
-        trajectories[lam] = traj.position
         nominal = traj.position[:traj.end_index + 1]      # without the settling tail
+        trajectories[lam] = nominal
+        dist = trajectory_distances(nominal, task)
         rows.append({
             "negative_weight": float(lam),
-            "distance_to_negatives": path_distance(traj.position, negatives),
-            "rmse_to_nearest_positive": shape_rmse(nominal, positives),
+            "distance_to_negatives": dist["neg_segment"],
+            "rmse_to_nearest_positive": dist["pos_nearest"],
             "goal_error": traj.goal_error,
             "generate_ms": gen_ms,
         })
@@ -102,7 +85,7 @@ def letters_demo(out_dir, *, seed=0, letter="B", n_components=12, negative_weigh
         "letter": letter,
         "seed": seed,
         "n_positives": len(positives),
-        "negatives": [s.__dict__ for s in specs],
+        "negatives": [s.__dict__ for s in task["specs"]],
         "n_components": n_components,
         "trained_negative_weight": negative_weight,
         "path_negative_weights": model.path_.negative_weights.tolist(),

@@ -15,7 +15,13 @@ The regression target is the *applied* forcing term ``s f`` (``force_target="app
 default) rather than ``f`` itself: dividing by ``s`` amplifies the late samples by up to
 ``1/s_end`` (spec section 1's trap), and the standardised mixture is then dominated by that
 tail. The covariance of ``f`` itself is recovered as ``Cov[s f | s] / s^2``.
-``force_target="raw"`` models ``f`` as the spec writes it, for comparison.
+``force_target="raw"`` models ``f`` as the spec writes it. Measured (README, "Design
+decisions"): the derivative-noise gain of ``f`` grows 40-80x from the first to the last
+quarter of a letter while that of ``s f`` is flat, and a demonstration whose target is affine
+in ``s`` is reproduced to 1e-3 of its range with ``s f`` but only to ~5e-3 with ``f``; on the
+smooth letters with 10 components ``f`` reproduces the pooled mean about one percentage point
+of the extent better (equal at 20 components), and DAgger on the 2-D obstacle cases solved
+15 of 24 case runs with ``s f`` against 13 with ``f``.
 
 References
 ----------
@@ -66,7 +72,7 @@ class PNDMP:
 
     Parameters
     ----------
-    n_components : int, default=6
+    n_components : int, default=10
         Number of Gaussian components of the forcing-term mixture.
     negative_weight : float, default=0.0
         lambda: weight of all negatives relative to all positives, in [0, 1) for training.
@@ -127,7 +133,7 @@ class PNDMP:
     Robotic Systems, 2023, doi:10.1177/17298806231152997.
     """
 
-    def __init__(self, n_components=6, *, negative_weight=0.0, n_points=200, stiffness=100.0,
+    def __init__(self, n_components=10, *, negative_weight=0.0, n_points=200, stiffness=100.0,
                  damping=None, s_end=0.01, amplitude_scaling=False, scaling_threshold=None,
                  differentiator="savgol", force_target="applied", mass_floor=0.5,
                  covariance_cap=0.25, trust_region=3.0, negative_weighting="posterior",

@@ -80,6 +80,11 @@ def _summary(name, result, out):
         for key, value in result.items():
             if isinstance(value, (int, float, str, bool)):
                 _row(key, value)
+        print(f"{'negative weight':>16} {'dist. to negatives':>19} "
+              f"{'RMSE to nearest positive':>25} {'goal error':>11}")
+        for r in result["rows"]:
+            print(f"{r['negative_weight']:>16.2f} {r['distance_to_negatives']:>19.3f} "
+                  f"{r['rmse_to_nearest_positive']:>25.3f} {r['goal_error']:>11.4f}")
     if "timings" in result:
         _row("wall time (s)", f"{result['timings']['total']:.2f}")
     print(f"results: {out}")

@@ -53,23 +53,39 @@ def quiet_fit(model, *args, **kwargs):
 
 # ---------------------------------------------------------------- reproduction and goals
 
-def test_forcing_that_one_component_represents_is_reproduced():
-    # A demonstration made by the DMP itself from an applied forcing that is affine in the
-    # phase s: GMR with one component is exactly linear regression on s, so PNDMP with
-    # n_components=1 must give the demonstration back (up to the differentiator's error).
+def _affine_target_demo(force_target):
+    """A DMP rollout whose regression target (f, or s f) is affine in the phase s."""
     settings = DMPSettings()
     t = time_grid(2.0, n_points=200)
     s = phase(t / 2.0, settings.alpha_s)
-    applied = np.column_stack([300.0 * s - 40.0, -150.0 * s + 10.0])
+    target = np.column_stack([300.0 * s - 40.0, -150.0 * s + 10.0])
+    applied = target if force_target == "applied" else s[:, None] * target
     demo = rollout(np.array([0.0, 1.0]), np.array([2.0, -1.0]), t, applied, settings).position
-    model = quiet_fit(PNDMP(n_components=1, random_state=0), [(t, demo)])
+    model = quiet_fit(PNDMP(n_components=1, force_target=force_target, random_state=0),
+                      [(t, demo)])
     traj = model.generate(demo[0], demo[-1], settle=False)
-    extent = np.ptp(demo, axis=0).max()
-    assert rmse(traj.position, demo) < 1e-3 * extent
-    # and the regression recovered the affine law itself
+    return demo, model, rmse(traj.position, demo) / np.ptp(demo, axis=0).max()
+
+
+def test_forcing_that_one_component_represents_is_reproduced():
+    # GMR with one component is exactly linear regression on s, so a demonstration whose
+    # applied forcing s f is affine in s comes back up to the differentiator's error, and the
+    # affine law is recovered.
+    demo, model, rel_err = _affine_target_demo("applied")
+    assert rel_err < 1e-3
     fitted = model.path_.at(0.0)
     slope = fitted.covariances[0, 1:, 0] / fitted.covariances[0, 0, 0]
     assert_allclose(slope, [300.0, -150.0], rtol=1e-2)
+
+
+def test_modelling_f_itself_amplifies_the_differentiator_error():
+    # Spec section 1's trap: f = (s f) / s divides the derivative error by s (up to
+    # 1/s_end = 100x late in the motion), so with the same representable law the raw target
+    # reproduces worse than the applied one; it still meets the 1 % reproduction bound.
+    _, _, err_applied = _affine_target_demo("applied")
+    _, _, err_raw = _affine_target_demo("raw")
+    assert err_raw > err_applied
+    assert err_raw < 1e-2
 
 
 def test_generate_reaches_a_new_goal(letter_b):
