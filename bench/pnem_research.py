@@ -121,7 +121,7 @@ def clearance(path, centre, radius):
     return float(np.min(np.linalg.norm(path - centre, axis=1)) - radius)
 
 
-def part_b(n_seeds, n_components=6):
+def part_b(n_seeds, n_components=6, trust_region=3.0):
     rows = []
     for seed in range(n_seeds):
         pos, neg, centre, radius = toy_case(seed)
@@ -135,7 +135,8 @@ def part_b(n_seeds, n_components=6):
                         warnings.simplefilter("ignore", ConvergenceWarning)
                         model = PNDMP(n_components=n_components, negative_weight=lam,
                                       covariance_cap=cap, negative_weighting=weighting,
-                                      random_state=seed, settle=False).fit(pos, neg)
+                                      trust_region=trust_region, random_state=seed,
+                                      settle=False).fit(pos, neg)
                     traj = model.generate([0.0, 0.0], [1.0, 0.0])
                     p = traj.position
                     rmse = min(float(np.sqrt(np.mean(np.sum((p - d) ** 2, axis=1))))
@@ -184,6 +185,8 @@ def main(argv=None):
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--out", default=None, help="write all rows as JSON here")
     parser.add_argument("--part", choices=("a", "b", "both"), default="both")
+    parser.add_argument("--trust-region", default="3.0",
+                        help="kappa for part B, or 'none' to disable the trust region")
     args = parser.parse_args(argv)
     result = {}
     if args.part in ("a", "both"):
@@ -192,9 +195,10 @@ def main(argv=None):
         print("A. letters B E Q T X, K = 6, shares of fits")
         _print_table(result["letters"]["summary"])
     if args.part in ("b", "both"):
-        rows = part_b(args.seeds)
+        kappa = None if args.trust_region.lower() == "none" else float(args.trust_region)
+        rows = part_b(args.seeds, trust_region=kappa)
         result["toy"] = dict(rows=rows, summary=summarise_b(rows))
-        print("B. 2D toy obstacle, K = 6")
+        print(f"B. 2D toy obstacle, K = 6, trust_region = {kappa}")
         _print_table(result["toy"]["summary"])
     if args.out:
         if os.path.exists(args.out):
