@@ -35,7 +35,7 @@
     # seed of the k-means++ initialisation [seed]
     random_seed: 0
     # informative negative: displacement into the obstacle as a fraction of the contact depth [fraction]
-    negative_push: 1.0
+    negative_push: 0.5
     # informative negative: half-width of the smooth window around a contact [samples]
     negative_window: 30
     # a mark_negative with no unmarked rollout waits this long for the next rollout [s]

@@ -74,7 +74,7 @@ PARAMETERS = {
                                                 "path)", "dimensionless", 0.0, 0.99),
         ParamSpec("random_seed", 0, "seed of the k-means++ initialisation", "seed", 0,
                   2**31 - 1),
-        ParamSpec("negative_push", 1.0, "informative negative: displacement into the obstacle "
+        ParamSpec("negative_push", 0.5, "informative negative: displacement into the obstacle "
                                         "as a fraction of the contact depth", "fraction",
                   0.0, 100.0),
         ParamSpec("negative_window", 30, "informative negative: half-width of the smooth "

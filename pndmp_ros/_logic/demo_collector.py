@@ -68,7 +68,7 @@ class DemoCollectorCore:
         Retrain (in the background) after every new negative.
     model_params : dict or None
         Hyperparameters of a freshly fitted :class:`PNDMP`.
-    negative_push : float, default=1.0
+    negative_push : float, default=0.5
         Displacement of an informative negative, as a fraction of the contact depth.
     negative_window : int, default=30
         Half-width in samples of the informative negative's window.
@@ -81,7 +81,7 @@ class DemoCollectorCore:
 
     def __init__(self, store, *, model_path, factory=None, publish=None, frame_id="world",
                  max_poses=10000, retrain_on_negative=False, model_params=None,
-                 negative_push=1.0, negative_window=30, mark_timeout=5.0, log=None,
+                 negative_push=0.5, negative_window=30, mark_timeout=5.0, log=None,
                  clock=time.monotonic):
         self.store = store
         self.model_path = os.path.expanduser(os.fspath(model_path))
@@ -231,16 +231,25 @@ class DemoCollectorCore:
     def negative_of(self, demo):
         """Return the negative demonstration a stored one stands for (spec 7).
 
-        A rollout with contacts becomes its informative negative; anything else is used as it
-        is. Returns an array (n, D) or a ``(times, positions)`` tuple.
+        An operator's negative is used as it is (an array (n, D) or ``(times, positions)``).
+        A rollout becomes a mapping ``{"times", "positions", "start", "goal"}`` with its
+        planned start and goal (its forces are extracted with them, spec 7): with contacts,
+        its informative negative; without, the path as executed, extended by its plan when
+        it was cut short.
         """
-        if demo.source != "rollout" or not demo.contacts:
+        if demo.source != "rollout":
             return demo.as_training_demo()
         executed = demo.points
         use_plan = (demo.plan is not None and demo.plan_times is not None
                     and len(demo.plan) > len(executed))
         planned = demo.plan if use_plan else executed
         times = demo.plan_times if use_plan else demo.times
+        reference = demo.plan if demo.plan is not None else executed
+        start, goal = reference[0].copy(), reference[-1].copy()     # the planned ones
+        if not demo.contacts:
+            negative = planned.copy()
+            negative[: len(executed)] = executed
+            return self._as_negative(times, negative, start, goal)
         contacts = [Contact(index=int(c["index"]) if 0 <= c["index"] < len(executed)
                             else _nearest(executed, c["point"]),
                             point=np.asarray(c["point"], float),
@@ -249,9 +258,15 @@ class DemoCollectorCore:
         negative = informative_negative(planned, contacts, push=self.negative_push,
                                         window=self.negative_window,
                                         executed=executed if use_plan else None)
-        if times is None:
-            return negative
-        return self._cut_settling_tail(times, negative)
+        return self._as_negative(times, negative, start, goal)
+
+    def _as_negative(self, times, positions, start, goal):
+        if times is not None:
+            times, positions = self._cut_settling_tail(times, positions)
+        out = {"positions": positions, "start": start, "goal": goal}
+        if times is not None:
+            out["times"] = times
+        return out
 
     def _cut_settling_tail(self, times, positions):
         """Keep a negative up to the model's duration (x = 1): past it a plan only settles.

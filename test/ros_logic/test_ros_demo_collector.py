@@ -247,18 +247,42 @@ def test_mark_negative_builds_the_informative_negative(collector, factory, store
     _, negatives, _, neg_ids = collector.training_set()
     expected = informative_negative(
         p, [Contact(index=39, point=np.asarray(contact["point"]), normal=np.array([0, 0, -1.0]),
-                    depth=0.02)], push=1.0, window=30, executed=p[:40])
-    times, negative = negatives[0]
+                    depth=0.02)], push=collector.negative_push, window=30, executed=p[:40])
+    assert collector.negative_push == 0.5
+    (negative,) = negatives
     assert neg_ids == [row.id]
-    np.testing.assert_allclose(times, t, atol=2e-9)
-    np.testing.assert_allclose(negative, expected, atol=1e-9)
+    np.testing.assert_allclose(negative["times"], t, atol=2e-9)
+    np.testing.assert_allclose(negative["positions"], expected, atol=1e-9)
+    # forces are extracted with the planned start and goal (spec 7)
+    np.testing.assert_array_equal(negative["start"], p[0])
+    np.testing.assert_array_equal(negative["goal"], p[-1])
 
 
-def test_rollout_without_contacts_is_used_as_executed(collector, factory, store):
-    _rollout(factory, collector, stamp=201.0, cut=None, contacts=[])
+def test_rollout_without_contacts_is_used_as_executed_then_planned(collector, factory, store):
+    _rollout(factory, collector, stamp=201.0, cut=30, contacts=[])
     assert collector.mark_negative().ok
     _, negatives, _, _ = collector.training_set()
-    np.testing.assert_allclose(negatives[0][1], demo(0)[1])
+    np.testing.assert_allclose(negatives[0]["positions"], demo(0)[1])
+    np.testing.assert_array_equal(negatives[0]["goal"], demo(0)[1][-1])
+
+
+def test_the_planned_goal_changes_the_fit(store, factory, tmp_path):
+    """A negative learnt with its planned goal differs from one learnt with its end point."""
+    c = DemoCollectorCore(store, model_path=tmp_path / "m.json", factory=factory,
+                          model_params=PARAMS)
+    _add_demos(c, factory)
+    t, p = demo(0)
+    cut = p.copy()
+    cut[60:] = p[59]                     # the rollout stopped at pose 59 and stayed there
+    positives, _, _, _ = c.training_set()
+    negative = {"times": t, "positions": cut, "start": p[0], "goal": p[-1]}
+    with_goal = PNDMP(**PARAMS).fit(positives, [negative])
+    with_end = PNDMP(**PARAMS).fit(positives, [(t, cut)])
+    a = with_goal.generate(START, GOAL).position
+    b = with_end.generate(START, GOAL).position
+    n = min(len(a), len(b))
+    assert len(a) != len(b) or np.abs(a[:n] - b[:n]).max() > 1e-6
+    c.shutdown()
 
 
 def test_contacts_arriving_after_their_rollout_are_attached(collector, factory, store):

@@ -130,17 +130,19 @@ def test_demonstrations_label_retrain_plan_execute_mark_retrain(world):
     contacts = [Contact(index=c["index"], point=np.asarray(c["point"]),
                         normal=np.asarray(c["normal"]), depth=c["depth"])
                 for c in rollout.contacts]
+    push = world["collector"].negative_push
     if len(rollout.points) < len(first_arrays.positions):
-        expected = informative_negative(first_arrays.positions, contacts,
+        expected = informative_negative(first_arrays.positions, contacts, push=push,
                                         executed=rollout.points)
     else:
-        expected = informative_negative(rollout.points, contacts)
+        expected = informative_negative(rollout.points, contacts, push=push)
     # ... up to the model's duration (x = 1): the settling tail is executed, not learned
     model = world["collector"]._trained[0]
     keep = int(np.sum(first_arrays.times <= model.duration_ * (1 + 1e-9)))
     assert keep < len(first_arrays.times)
-    np.testing.assert_allclose(negatives[0][0], first_arrays.times[:keep], atol=2e-9)
-    np.testing.assert_allclose(negatives[0][1], expected[:keep], atol=1e-9)
+    np.testing.assert_allclose(negatives[0]["times"], first_arrays.times[:keep], atol=2e-9)
+    np.testing.assert_allclose(negatives[0]["positions"], expected[:keep], atol=1e-9)
+    np.testing.assert_array_equal(negatives[0]["goal"], first_arrays.positions[-1])
     # the contacts are on the pillar side of the robot: normals point into the obstacle,
     # whose centre is on the straight line between start and goal
     mid = (start + goal) / 2
