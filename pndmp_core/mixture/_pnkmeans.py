@@ -204,8 +204,10 @@ def _key(labels_u, labels_v):
 
 
 def _check_negatives(X_neg, n_features):
-    """None -> empty (0, F); otherwise a 2-D finite array with F columns."""
+    """None or empty -> (0, F); otherwise a 2-D finite array with F columns."""
     if X_neg is None:
+        return np.zeros((0, n_features))
+    if isinstance(X_neg, (list, tuple)) and len(X_neg) == 0:
         return np.zeros((0, n_features))
     V = check_array(X_neg, "X_neg", ndim=2, min_rows=0)
     if V.shape[0] and V.shape[1] != n_features:

@@ -121,6 +121,15 @@ def test_em_fit_on_letters_never_backtracks(letter_b):
     assert np.all(np.diff(h) >= -1e-13 * np.maximum(1, np.abs(h[:-1])))
 
 
+def test_empty_negatives_mean_plain_em(rng):
+    X = rng.normal(size=(100, 2))
+    a = PNGaussianMixture(2, negative_weight=0.5, random_state=0).fit(X)
+    for empty in ([], np.zeros((0, 2)), None):
+        b = PNGaussianMixture(2, negative_weight=0.5, random_state=0).fit(X, empty)
+        assert_allclose(b.means_, a.means_, rtol=0, atol=0)
+        assert b.effective_negative_weight_ == 0.0
+
+
 def test_negatives_at_lambda_zero_change_nothing(rng):
     X = rng.normal(size=(200, 2))
     V = rng.normal(size=(30, 2)) + 1.0
