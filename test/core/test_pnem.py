@@ -123,9 +123,9 @@ def test_em_fit_on_letters_never_backtracks(letter_b):
 
 def test_empty_negatives_mean_plain_em(rng):
     X = rng.normal(size=(100, 2))
-    a = PNGaussianMixture(2, negative_weight=0.5, random_state=0).fit(X)
+    a = PNGaussianMixture(2, negative_weight=0.5, random_state=0, max_iter=1000).fit(X)
     for empty in ([], np.zeros((0, 2)), None):
-        b = PNGaussianMixture(2, negative_weight=0.5, random_state=0).fit(X, empty)
+        b = PNGaussianMixture(2, negative_weight=0.5, random_state=0, max_iter=1000).fit(X, empty)
         assert_allclose(b.means_, a.means_, rtol=0, atol=0)
         assert b.effective_negative_weight_ == 0.0
 
