@@ -84,8 +84,13 @@ class PNDMP:
         DMP settings, see :class:`pndmp_core.dmp.DMPSettings` (damping None = 2 sqrt(K)).
     force_target : {"applied", "raw"}, default="applied"
         Regression target: the applied forcing term ``s f`` or ``f`` itself.
-    mass_floor, covariance_cap, trust_region, negative_weighting, reg, tol, max_iter, init
-        PNEM settings, see :class:`pndmp_core.mixture.PNGaussianMixture`.
+    mass_floor, covariance_cap, trust_region, negative_weighting, gradient_fallback, reg, tol, \
+max_iter, init
+        PNEM settings, see :class:`pndmp_core.mixture.PNGaussianMixture`. Two defaults differ
+        from the mixture's (the spec's), chosen from measurements (README, "Design
+        decisions"): ``covariance_cap=None`` (with the cap 0.25 the 2-D DAgger obstacle cases
+        were solved in 0 of 48 runs, without it in 25; the simulated grasp likewise needs it
+        off) and ``gradient_fallback=True`` (PNEM stalls far less often; see the mixture).
     n_path_steps : int, default=4
         Number of PNEM fits on the lambda path after lambda = 0 (grid
         ``linspace(0, lambda_top, n_path_steps + 1)``).
@@ -136,10 +141,10 @@ class PNDMP:
     def __init__(self, n_components=10, *, negative_weight=0.0, n_points=200, stiffness=100.0,
                  damping=None, s_end=0.01, amplitude_scaling=False, scaling_threshold=None,
                  differentiator="savgol", force_target="applied", mass_floor=0.5,
-                 covariance_cap=0.25, trust_region=3.0, negative_weighting="posterior",
-                 reg=1e-6, tol=1e-6, max_iter=200, init="pnkmeans", n_path_steps=4,
-                 path_tol=1e-8, path_top=None, max_negative_weight=2.0, integrator="foh",
-                 settle=True, random_state=None):
+                 covariance_cap=None, trust_region=3.0, negative_weighting="posterior",
+                 gradient_fallback=True, reg=1e-6, tol=1e-6, max_iter=200, init="pnkmeans",
+                 n_path_steps=4, path_tol=1e-8, path_top=None, max_negative_weight=2.0,
+                 integrator="foh", settle=True, random_state=None):
         self.n_components = n_components
         self.negative_weight = negative_weight
         self.n_points = n_points
@@ -154,6 +159,7 @@ class PNDMP:
         self.covariance_cap = covariance_cap
         self.trust_region = trust_region
         self.negative_weighting = negative_weighting
+        self.gradient_fallback = gradient_fallback
         self.reg = reg
         self.tol = tol
         self.max_iter = max_iter
@@ -170,7 +176,8 @@ class PNDMP:
     _PARAM_NAMES = (
         "n_components", "negative_weight", "n_points", "stiffness", "damping", "s_end",
         "amplitude_scaling", "scaling_threshold", "differentiator", "force_target",
-        "mass_floor", "covariance_cap", "trust_region", "negative_weighting", "reg", "tol",
+        "mass_floor", "covariance_cap", "trust_region", "negative_weighting",
+        "gradient_fallback", "reg", "tol",
         "max_iter", "init", "n_path_steps", "path_tol", "path_top", "max_negative_weight",
         "integrator", "settle", "random_state",
     )
@@ -217,6 +224,7 @@ class PNDMP:
     def _mixture_kwargs(self):
         return dict(mass_floor=self.mass_floor, covariance_cap=self.covariance_cap,
                     trust_region=self.trust_region, negative_weighting=self.negative_weighting,
+                    gradient_fallback=self.gradient_fallback,
                     reg=self.reg, tol=self.tol, max_iter=self.max_iter, init=self.init,
                     random_state=self.random_state)
 

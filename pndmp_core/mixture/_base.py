@@ -131,6 +131,10 @@ class _BaseMixture:
         """Candidate standardised parameters from the E-step results in ``state``."""
         raise NotImplementedError  # pragma: no cover
 
+    def _fallback_step(self, U, V, negative_weight, state, context):
+        """Candidate parameters when the M-step direction fails; None: no fallback."""
+        return None
+
     def _prepare(self, U, V, negative_weight, params0, standardizer):
         """Per-fit context for ``_m_step`` (e.g. the trust-region reference).
 
@@ -161,24 +165,48 @@ class _BaseMixture:
         return X
 
     # ------------------------------------------------------------------ loop
+    def _line_search(self, U, V, negative_weight, state, new_params):
+        """Backtrack along ``state + beta (new - state)``; returns (candidate, beta, tries)."""
+        cand = _evaluate(U, V, new_params, negative_weight)
+        beta, tries = 1.0, 0
+        while not _accepts(state.objective, cand.objective):
+            beta *= 0.5
+            if beta < MIN_STEP:
+                break
+            tries += 1
+            cand = _evaluate(U, V, _blend(state.params, new_params, beta), negative_weight)
+        return cand, beta, tries
+
     def _run(self, U, V, negative_weight, params, context, max_iter, tol):
         """The accept/backtrack loop in standardised coordinates; returns a result dict."""
         state = _evaluate(U, V, params, negative_weight)
         history = [state.objective]
-        n_backtracks = 0
+        n_backtracks = n_fallback = 0
         converged = stalled = False
         n_iter = 0
         for _ in range(max_iter):
             new_params = self._m_step(U, V, negative_weight, state, context)
-            cand = _evaluate(U, V, new_params, negative_weight)
-            beta = 1.0
-            while not _accepts(state.objective, cand.objective):
-                beta *= 0.5
-                if beta < MIN_STEP:
-                    break
-                n_backtracks += 1
-                cand = _evaluate(U, V, _blend(state.params, new_params, beta), negative_weight)
+            cand, beta, tries = self._line_search(U, V, negative_weight, state, new_params)
+            n_backtracks += tries
             if not _accepts(state.objective, cand.objective):
+                # the safeguarded M-step is not an ascent direction here (spec 4): try the
+                # subclass's fallback direction before declaring a stall
+                used_fallback = False
+                fallback = self._fallback_step(U, V, negative_weight, state, context)
+                if fallback is not None:
+                    cand, beta, tries = self._line_search(U, V, negative_weight, state,
+                                                          fallback)
+                    n_backtracks += tries
+                    used_fallback = _accepts(state.objective, cand.objective)
+                    n_fallback += int(used_fallback)
+                # a fallback that no longer improves L by tol means the safeguards block
+                # every direction it knows: still a stall, not convergence
+                if used_fallback and cand.objective - state.objective < tol:
+                    state = cand
+                    n_iter += 1
+                    history.append(state.objective)
+                    cand = None
+            if cand is None or not _accepts(state.objective, cand.objective):
                 stalled = True
                 logger.info("stalled after %d iterations: no step in [2^-30, 1] keeps L >= "
                             "%.12g", n_iter, state.objective)
@@ -195,7 +223,7 @@ class _BaseMixture:
                 converged = True
                 break
         return dict(state=state, history=history, n_iter=n_iter, converged=converged,
-                    stalled=stalled, n_backtracks=n_backtracks)
+                    stalled=stalled, n_backtracks=n_backtracks, n_fallback=n_fallback)
 
     def fit(self, X_pos, X_neg=None):
         """Fit the mixture to positives (and negatives).
@@ -233,6 +261,7 @@ class _BaseMixture:
         self.converged_ = res["converged"]
         self.stalled_ = res["stalled"]
         self.n_backtracks_ = res["n_backtracks"]
+        self.n_fallback_steps_ = res["n_fallback"]
         self.init_n_iter_ = init_info.get("n_iter", 0)
         self.init_cycled_ = init_info.get("cycled", False)
         self.effective_negative_weight_ = negative_weight

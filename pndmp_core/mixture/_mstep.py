@@ -40,8 +40,8 @@ import numpy as np
 
 from ._gaussian import floor_eigenvalues
 
-__all__ = ["POSITIVE_MASS_THRESHOLD", "estimate_signed_parameters", "largest_admissible_ratio",
-           "project_into_trust_region", "weighted_moments"]
+__all__ = ["POSITIVE_MASS_THRESHOLD", "estimate_signed_parameters", "gradient_mean_step",
+           "largest_admissible_ratio", "project_into_trust_region", "weighted_moments"]
 
 _EPS10 = 10 * np.finfo(float).eps
 #: positive mass N_k^+ below which a component (or cluster) keeps its parameters
@@ -242,3 +242,49 @@ def estimate_signed_parameters(U, resp_u, V, resp_v, negative_weight, *, mass_fl
                 trust_active=trust_active, positive_mass=pos_mass, scatter_pos=s_pos,
                 signed_scatter=signed_scatter)
     return (weights, means, covariances), info
+
+
+def gradient_mean_step(U, resp_u, V, resp_v, negative_weight, means, *, reference=None,
+                       trust_region=None):
+    """Means moved along the preconditioned gradient of L (the fallback of a stalled step).
+
+    With the true signed weights (no cap), the gradient of
+    ``L = mean_i log p(u_i) - lambda mean_j log p(v_j)`` with respect to ``mu_k`` is
+    ``Sigma_k^-1 r_k`` with the signed residual
+    ``r_k = (1/N_U) sum_i gamma_ik (u_i - mu_k) - (lambda/N_V) sum_j eta_jk (v_j - mu_k)``.
+    The step ``d_k = r_k / N_k^+`` (preconditioner ``Sigma_k / N_k^+``, positive definite) is
+    therefore an ascent direction of L whatever the safeguards did to the M-step; at
+    lambda = 0 it is exactly EM's mean update. Weights and covariances are left unchanged;
+    the moved means are projected into the trust region when one is given (a convex set, so
+    the line search between two feasible points stays feasible). Components without positive
+    mass (``N_k^+ < POSITIVE_MASS_THRESHOLD``) do not move.
+
+    Parameters
+    ----------
+    U, V : ndarray of shape (n_pos, F), (n_neg, F)
+    resp_u, resp_v : ndarray of shape (n_pos, K), (n_neg, K)
+        Posterior responsibilities at the current parameters.
+    negative_weight : float
+    means : ndarray of shape (K, F)
+        Current means.
+    reference, trust_region : see :func:`project_into_trust_region`.
+
+    Returns
+    -------
+    ndarray of shape (K, F)
+    """
+    n_u = U.shape[0]
+    pos_mass = resp_u.sum(axis=0) / n_u
+    residual = (resp_u.T @ U) / n_u - pos_mass[:, None] * means
+    if V.shape[0] and negative_weight > 0:
+        n_v = V.shape[0]
+        neg_mass = resp_v.sum(axis=0) / n_v
+        residual -= negative_weight * ((resp_v.T @ V) / n_v - neg_mass[:, None] * means)
+    active = pos_mass >= POSITIVE_MASS_THRESHOLD
+    step = np.zeros_like(means)
+    step[active] = residual[active] / pos_mass[active, None]
+    moved = means + step
+    if reference is not None and trust_region is not None:
+        zero = np.zeros((means.shape[0],) + (means.shape[1],) * 2)
+        moved, _, _ = project_into_trust_region(moved, zero, reference, trust_region)
+    return moved

@@ -13,21 +13,27 @@ def test_obstacle_task_passes_on_both_sides():
         np.testing.assert_allclose(p[-1], [10, 0], atol=1e-12)
 
 
-def test_obstacle_centred_case_ends_collision_free(tmp_path):
-    result = run_obstacle2d(tmp_path, seed=0, cases=CASES[:1],
-                            variants=("informative", "executed"), sensitivity=None,
-                            plot=False)
+def test_obstacle_dagger_ends_collision_free_where_the_plan_alone_does_not(tmp_path):
+    # The experiment at its default cases: every lambda = 0 plan hits its obstacle; with the
+    # informative negatives of spec 7 DAgger ends collision-free (within the shape bound) in
+    # more cases than with negatives equal to the executed path, and in at least one.
+    result = run_obstacle2d(tmp_path, seed=0, variants=("informative", "executed"),
+                            sensitivity=None, plot=False)
     assert (tmp_path / "obstacle2d.json").exists()
-    inf = result["variants"]["informative"]["cases"][0]
-    # the informative negatives lead to a collision-free rollout within the shape bound
-    assert inf["success"] and inf["status"] == "success"
-    assert inf["min_clearance"] >= 0 and inf["shape_rmse"] <= result["shape_bound"]
-    first = inf["iterations"][0]
-    assert not first["success"] and first["min_clearance"] < 0  # lambda = 0 path hits it
-    assert first["first_contact"] is not None
-    assert [it["iteration"] for it in inf["iterations"]] == list(range(1, inf["n_iter"] + 1))
-    # spec 7: negatives equal to the executed path do not clear it
-    exe = result["variants"]["executed"]["cases"][0]
-    assert not exe["success"]
+    informative = result["variants"]["informative"]["cases"]
+    executed = result["variants"]["executed"]["cases"]
+    assert len(informative) == len(executed) == len(CASES)
+    for case in informative + executed:
+        first = case["iterations"][0]
+        assert not first["success"] and first["min_clearance"] < 0   # the plan hits it
+        assert first["first_contact"] is not None
+        assert ([it["iteration"] for it in case["iterations"]]
+                == list(range(1, case["n_iter"] + 1)))
+    solved = [c for c in informative if c["success"]]
+    assert len(solved) >= 1
+    assert len(solved) > sum(c["success"] for c in executed)
+    for case in solved:
+        assert case["status"] == "success"
+        assert case["min_clearance"] >= 0 and case["shape_rmse"] <= result["shape_bound"]
     assert result["headline"] == "informative"
     assert result["table"]["rows"][0][0] == "informative"

@@ -70,7 +70,8 @@ def test_negative_weight_dial_changes_plan_as_generate_does(server, model):
     np.testing.assert_allclose(res.positions, ref.position, atol=1e-12)
     server.set_negative_weight(0.0)
     res0 = server.plan(START, GOAL)
-    assert np.abs(res0.positions - res.positions).max() > 1e-4
+    n = min(len(res0.positions), len(res.positions))   # settling tails differ in length
+    assert np.abs(res0.positions[:n] - res.positions[:n]).max() > 1e-4
 
 
 @pytest.mark.parametrize("value, message", [
