@@ -31,6 +31,7 @@ setup(
             "pytest>=7.4",
             "hypothesis>=6.80",
             "scikit-learn>=1.3",
+            "threadpoolctl>=3.1",
             "gmr>=1.6",
             "catkin_pkg>=1.0",
             "flake8>=6.0",

@@ -21,6 +21,9 @@ __all__ = [
 ]
 
 
+_KIND_NAMES = {numbers.Real: "a real number", numbers.Integral: "an integer"}
+
+
 class NotFittedError(ValueError):
     """Raised when a model is used before ``fit``."""
 
@@ -80,8 +83,8 @@ def check_scalar(value, name, *, kind=numbers.Real, low=None, high=None,
     if value is None and allow_none:
         return None
     if isinstance(value, bool) or not isinstance(value, kind):
-        kind_name = getattr(kind, "__name__", str(kind)).lower()
-        raise TypeError(f"{name} must be a {kind_name}, got {value!r} ({type(value).__name__}).")
+        kind_name = _KIND_NAMES.get(kind, getattr(kind, "__name__", str(kind)).lower())
+        raise TypeError(f"{name} must be {kind_name}, got {value!r} ({type(value).__name__}).")
     if isinstance(value, numbers.Real) and not np.isfinite(value):
         raise ValueError(f"{name} must be finite, got {value!r}.")
     bad_low = low is not None and (value < low if low_closed else value <= low)

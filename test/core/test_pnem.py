@@ -417,7 +417,7 @@ def test_degenerate_data_without_regularisation_explains_the_remedy():
 
 def test_wrong_hyperparameter_type_is_a_type_error(rng):
     with pytest.raises(TypeError, match=re.escape(
-            "n_components must be a integral, got 1.5 (float).")):
+            "n_components must be an integer, got 1.5 (float).")):
         PNGaussianMixture(1.5).fit(rng.normal(size=(10, 2)))
 
 
