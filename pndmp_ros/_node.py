@@ -11,7 +11,9 @@ from __future__ import annotations
 import importlib
 import traceback
 
+import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from .conversions import MessageFactory
@@ -130,3 +132,30 @@ class CoreNode(Node):
             except Exception as exc:  # noqa: BLE001
                 self.get_logger().error(f"timer {name}: {exc!r}\n{traceback.format_exc()}")
         return callback
+
+
+def spin_node(node_class, make_executor, args=None) -> int:
+    """The body of every node's ``main``, as in the Jazzy demos.
+
+    ``rclpy.init``, build the node and the executor (``make_executor()``, after ``init``: an
+    executor needs a valid context), spin until Ctrl-C or an external
+    shutdown (Jazzy's SIGINT handler shuts the context down itself, and ``spin`` then raises
+    ``ExternalShutdownException``), then shut the executor down, destroy the node and
+    ``rclpy.try_shutdown()``. Returns the exit code 0.
+    """
+    rclpy.init(args=args)
+    node = executor = None
+    try:
+        node = node_class()
+        executor = make_executor()
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if executor is not None:
+            executor.shutdown()
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

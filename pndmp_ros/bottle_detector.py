@@ -8,11 +8,10 @@ Run: ``ros2 run pndmp bottle_detector``.
 """
 import sys
 
-import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 
 from ._logic import BottleDetectorCore
-from ._node import CoreNode
+from ._node import CoreNode, spin_node
 
 __all__ = ["BottleDetectorNode", "main"]
 
@@ -35,19 +34,7 @@ class BottleDetectorNode(CoreNode):
 
 def main(args=None) -> int:
     """Entry point of ``ros2 run pndmp bottle_detector``."""
-    rclpy.init(args=args)
-    node = BottleDetectorNode()
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    try:
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return spin_node(BottleDetectorNode, SingleThreadedExecutor, args)
 
 
 if __name__ == "__main__":

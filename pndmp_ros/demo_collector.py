@@ -11,14 +11,14 @@ Run: ``ros2 run pndmp demo_collector``.
 """
 import os
 import sys
+from functools import partial
 
-import rclpy
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import MultiThreadedExecutor
 
 from pndmp_core.store import DemoStore
 
 from ._logic import DemoCollectorCore
-from ._node import CoreNode
+from ._node import CoreNode, spin_node
 
 __all__ = ["DemoCollector", "main"]
 
@@ -57,19 +57,7 @@ class DemoCollector(CoreNode):
 
 def main(args=None) -> int:
     """Entry point of ``ros2 run pndmp demo_collector``."""
-    rclpy.init(args=args)
-    node = DemoCollector()
-    executor = MultiThreadedExecutor(num_threads=3)
-    executor.add_node(node)
-    try:
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return spin_node(DemoCollector, partial(MultiThreadedExecutor, num_threads=3), args)
 
 
 if __name__ == "__main__":

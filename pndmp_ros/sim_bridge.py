@@ -11,11 +11,10 @@ Run: ``ros2 run pndmp sim_bridge``.
 """
 import sys
 
-import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 
 from ._logic import SimBridgeNodeCore
-from ._node import CoreNode
+from ._node import CoreNode, spin_node
 
 __all__ = ["SimBridge", "main"]
 
@@ -51,19 +50,7 @@ class SimBridge(CoreNode):
 
 def main(args=None) -> int:
     """Entry point of ``ros2 run pndmp sim_bridge``."""
-    rclpy.init(args=args)
-    node = SimBridge()
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    try:
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return spin_node(SimBridge, SingleThreadedExecutor, args)
 
 
 if __name__ == "__main__":

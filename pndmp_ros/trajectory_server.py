@@ -8,13 +8,13 @@ time (screened in the on-set callback, applied in the post-set callback).
 Run: ``ros2 run pndmp trajectory_server``.
 """
 import sys
+from functools import partial
 
-import rclpy
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import MultiThreadedExecutor
 
 from ._logic import TrajectoryServerCore
-from ._node import CoreNode
+from ._node import CoreNode, spin_node
 
 __all__ = ["TrajectoryServer", "main"]
 
@@ -53,19 +53,7 @@ class TrajectoryServer(CoreNode):
 
 def main(args=None) -> int:
     """Entry point of ``ros2 run pndmp trajectory_server``."""
-    rclpy.init(args=args)
-    node = TrajectoryServer()
-    executor = MultiThreadedExecutor(num_threads=3)
-    executor.add_node(node)
-    try:
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return spin_node(TrajectoryServer, partial(MultiThreadedExecutor, num_threads=3), args)
 
 
 if __name__ == "__main__":
