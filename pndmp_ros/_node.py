@@ -135,7 +135,7 @@ class CoreNode(Node):
 
 
 def spin_node(node_class, make_executor, args=None) -> int:
-    """The body of every node's ``main``, as in the Jazzy demos.
+    """Run a node as the Jazzy demos' ``main`` does (the body of every node's ``main``).
 
     ``rclpy.init``, build the node and the executor (``make_executor()``, after ``init``: an
     executor needs a valid context), spin until Ctrl-C or an external
