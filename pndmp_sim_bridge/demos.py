@@ -422,7 +422,12 @@ def obstacle_demo(out_dir=None, seed=0, max_iter=6, *, gui=False, negative_weigh
     clearance moved erratically between -14 and -8 mm (1 cm obstacle), and between +0.5 and
     -3.4 mm for a 2 mm graze, while the PNEM fits on the lambda path stalled
     (``stalled_``, 0 iterations) and the lambda = 0 EM fit of these reach demonstrations did
-    not converge. The lambda = 0 baseline repeats the same collision.
+    not converge. The lambda = 0 baseline repeats the same collision. Later (PNEM with the
+    gradient fallback, no covariance cap): still not cleared within 8 iterations (clearance
+    -9.9, -7.6, -13.5, -10.0, -8.9, -10.9 mm ...); with spec 7's optional policy of raising
+    the request-time lambda by 0.6 when the plan stops moving (``dagger(lambda_step=0.6,
+    lambda_max=2.0)``) the rollout is collision-free at iteration 7, but only by destroying the
+    motion (shape RMSE 162 mm against 11-18 mm before), which the spec counts as a failure.
 
     Returns
     -------
