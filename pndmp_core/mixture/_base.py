@@ -208,8 +208,8 @@ class _BaseMixture:
                     cand = None
             if cand is None or not _accepts(state.objective, cand.objective):
                 stalled = True
-                logger.info("stalled after %d iterations: no step in [2^-30, 1] keeps L >= "
-                            "%.12g", n_iter, state.objective)
+                logger.debug("stalled after %d iterations: no step in [2^-30, 1] keeps L >= "
+                             "%.12g", n_iter, state.objective)
                 break
             improvement = cand.objective - state.objective
             state = cand
