@@ -47,7 +47,7 @@ def detector_rows(n_poses, seed=11):
     rng = np.random.default_rng(seed)
     reach = cfg.cell_size / 2 - cfg.wall_thickness / 2 - cfg.bottle_radius - cfg.bottle_margin
     render_t, det_t, pos_err, yaw_err, n_yaw, n_found = [], [], [], [], 0, 0
-    cam.render()                                   # warm-up
+    first_detect = det.detect(*cam.render()).time  # warm-up (OpenCV's first call)
     for i in range(n_poses):
         xy = cfg.cell_center(i % 9) + rng.uniform(-reach, reach, 2)
         yaw = float(rng.uniform(-math.pi, math.pi))
@@ -73,7 +73,8 @@ def detector_rows(n_poses, seed=11):
     rows.append(("camera render 640x480 (ms/frame)", 1e3 * statistics.median(render_t),
                  f"mean {1e3 * np.mean(render_t):.1f}"))
     rows.append(("detector 640x480 (ms/frame)", 1e3 * statistics.median(det_t),
-                 f"max {1e3 * max(det_t):.2f}; target < 5"))
+                 f"max {1e3 * max(det_t):.2f} after a warm-up call of "
+                 f"{1e3 * first_detect:.2f}; target < 5"))
     rows.append((f"detector found ({n_poses} poses)", n_found / n_poses, "fraction"))
     rows.append(("position error mean (mm)", pe.mean(), f"max {pe.max():.2f}; target <= 2"))
     rows.append(("yaw error mean (deg)", ye.mean() if ye.size else float("nan"),
