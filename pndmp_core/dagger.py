@@ -33,7 +33,7 @@ from typing import Any, Optional, Protocol, runtime_checkable
 import numpy as np
 
 from ._validation import check_array, check_option, check_scalar
-from .demonstration import demo_positions
+from .demonstration import demo_positions, resample_path
 
 __all__ = [
     "Contact",
@@ -280,16 +280,6 @@ def informative_negative(planned, contacts, *, push=0.5, window=30, executed=Non
 
 # --------------------------------------------------------------------------- shape guard
 
-def _resample(path, n):
-    """Resample ``path`` (M, D) to ``n`` points uniformly in normalised time (linear)."""
-    m = path.shape[0]
-    if m == n:
-        return path
-    x_old = np.linspace(0.0, 1.0, m)
-    x_new = np.linspace(0.0, 1.0, n)
-    return np.stack([np.interp(x_new, x_old, path[:, d]) for d in range(path.shape[1])], axis=1)
-
-
 def shape_rmse(path, positives):
     """RMSE from ``path`` to the nearest positive demonstration.
 
@@ -310,7 +300,7 @@ def shape_rmse(path, positives):
     path = check_array(path, "path", ndim=2, min_rows=2)
     best = np.inf
     for demo in positives:
-        pos = _resample(demo_positions(demo), path.shape[0])
+        pos = resample_path(demo_positions(demo), path.shape[0])
         best = min(best, float(np.sqrt(np.mean(np.sum((path - pos) ** 2, axis=1)))))
     return float("nan") if best == np.inf else best
 

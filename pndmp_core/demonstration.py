@@ -23,7 +23,7 @@ import numpy as np
 
 from ._validation import check_array, check_shape
 
-__all__ = ["Demonstration", "as_demonstration", "demo_positions"]
+__all__ = ["Demonstration", "as_demonstration", "demo_positions", "resample_path"]
 
 
 @dataclass(frozen=True)
@@ -117,3 +117,18 @@ def as_demonstration(demo, name="demonstration", *, dt=None, min_samples=2):
 def demo_positions(demo):
     """Positions (n_samples, n_dims) of a demonstration in any accepted form (no copy)."""
     return np.asarray(_parts(demo)[1], dtype=float)
+
+
+def resample_path(path, n_samples):
+    """Resample a path (M, D) to ``n_samples`` points, linear in normalised time.
+
+    Used to compare paths of different lengths sample by sample (shape errors, distances);
+    returns ``path`` itself (as a float array) when it already has ``n_samples`` points.
+    """
+    path = np.asarray(path, dtype=float)
+    m = path.shape[0]
+    if m == n_samples:
+        return path
+    x_old = np.linspace(0.0, 1.0, m)
+    x_new = np.linspace(0.0, 1.0, n_samples)
+    return np.column_stack([np.interp(x_new, x_old, path[:, d]) for d in range(path.shape[1])])

@@ -214,13 +214,6 @@ class LambdaPath:
         )
 
 
-def _standardiser(X_pos):
-    """Centre and scale of the positives (the one frame of the chart)."""
-    center = X_pos.mean(axis=0)
-    scale = X_pos.std(axis=0)
-    return center, np.where(scale > 0, scale, 1.0)
-
-
 def _params_of(mixture):
     return MixtureParams(mixture.weights_.copy(), mixture.means_.copy(),
                          mixture.covariances_.copy())
@@ -260,7 +253,7 @@ def fit_lambda_path(X_pos, X_neg, negative_weights, *, n_components, mixture_kwa
     fits : list of PNGaussianMixture
         The fitted estimators (lambda = 0 first; absent when ``lambda0`` was given).
     """
-    from .mixture import PNGaussianMixture, match_components
+    from .mixture import PNGaussianMixture, Standardizer, match_components
 
     kwargs = dict(mixture_kwargs or {})
     grid = np.asarray(negative_weights, dtype=float)
@@ -293,9 +286,10 @@ def fit_lambda_path(X_pos, X_neg, negative_weights, *, n_components, mixture_kwa
             p = p.permuted(perm)
             permutations.append(perm.tolist())
         params.append(p)
-    center, scale = _standardiser(X_pos)
-    outer = np.outer(scale, scale)
-    standardised = [MixtureParams(p.weights, (p.means - center) / scale, p.covariances / outer)
+    # the one frame of the chart: the positives' standardiser (the mixture's own)
+    std = Standardizer.fit(X_pos)
+    center, scale = std.center, std.scale
+    standardised = [MixtureParams(*std.params_to_standard(p.weights, p.means, p.covariances))
                     for p in params]
     reg = float(kwargs.get("reg", 1e-6))
     path = LambdaPath(grid, standardised, center, scale, max_negative_weight=max_negative_weight,

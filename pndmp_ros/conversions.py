@@ -88,27 +88,24 @@ class MessageFactory:
         """Make an instance of ``type_name`` with ``fields`` (give every field)."""
         return self.cls(type_name)(**fields)
 
-    def uint8_seq(self, a):
-        """Make a ``uint8[]`` field value from an array (any shape, made contiguous)."""
-        a = np.ascontiguousarray(a, dtype=np.uint8).reshape(-1)
+    def _seq(self, a, dtype, typecode):
+        """A sequence field value: a flat numpy array, or an ``array.array`` (rclpy's type)."""
+        a = np.ascontiguousarray(a, dtype=dtype).reshape(-1)
         if self.sequences == "numpy":
             return a
         import array
 
-        out = array.array("B")
+        out = array.array(typecode)
         out.frombytes(a.tobytes())
         return out
+
+    def uint8_seq(self, a):
+        """Make a ``uint8[]`` field value from an array (any shape, made contiguous)."""
+        return self._seq(a, np.uint8, "B")
 
     def float64_seq(self, a):
         """Make a ``float64[]`` field value from a 1-D array."""
-        a = np.ascontiguousarray(a, dtype=np.float64).reshape(-1)
-        if self.sequences == "numpy":
-            return a
-        import array
-
-        out = array.array("d")
-        out.frombytes(a.tobytes())
-        return out
+        return self._seq(a, np.float64, "d")
 
     def float64_fixed(self, a, size):
         """Make a fixed-size ``float64[size]`` field value (numpy for both kinds)."""

@@ -13,12 +13,14 @@ from pathlib import Path
 
 import numpy as np
 
+from ..demonstration import demo_positions as shape_of  # a Trajectory's part up to x = 1
+from ..demonstration import resample_path as resample
+
 __all__ = [
     "EXPERIMENT_MODEL",
     "chunks",
     "parallel_map",
     "Progress",
-    "demo_positions",
     "jerk_cost",
     "json_ready",
     "model_seed",
@@ -69,28 +71,6 @@ class Progress:
 def model_seed(*keys):
     """A reproducible 32-bit seed from integer keys (``SeedSequence`` entropy mixing)."""
     return int(np.random.SeedSequence([int(k) for k in keys]).generate_state(1)[0])
-
-
-def shape_of(trajectory):
-    """Positions up to x = 1 (``Trajectory.end_index``): the settling tail is cut off."""
-    end = int(getattr(trajectory, "end_index", -1))
-    pos = np.asarray(trajectory.position, dtype=float)
-    return pos if end < 0 else pos[: end + 1]
-
-
-def demo_positions(demo):
-    """Positions (M, D) of a demo given as an array or a (times, positions) tuple."""
-    return np.asarray(demo[1] if isinstance(demo, tuple) else demo, dtype=float)
-
-
-def resample(path, n):
-    """Resample ``path`` (M, D) to ``n`` points, linear in normalised time."""
-    path = np.asarray(path, dtype=float)
-    if path.shape[0] == n:
-        return path
-    x_old = np.linspace(0.0, 1.0, path.shape[0])
-    x_new = np.linspace(0.0, 1.0, n)
-    return np.column_stack([np.interp(x_new, x_old, path[:, d]) for d in range(path.shape[1])])
 
 
 def rmse(a, b, mask=None):

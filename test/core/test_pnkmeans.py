@@ -3,7 +3,7 @@ import re
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import assume, given, settings, strategies as st
 from threadpoolctl import threadpool_limits
 from numpy.testing import assert_allclose, assert_array_equal
 from sklearn.cluster import KMeans
@@ -34,6 +34,12 @@ def test_lambda_zero_equals_sklearn_lloyd(seed, n_clusters, n_features, mixture_
     X = sampler(rng, *mixture_factory(rng, 4, n_features), 300)
     centres = X[rng.choice(len(X), n_clusters, replace=False)]
     ours = pn_kmeans(X, None, n_clusters, init=centres)
+    # Spec 5: scikit-learn relocates a cluster that becomes empty, plain Lloyd keeps its centre,
+    # so the two agree only on runs where no cluster ever empties (checked iteration by
+    # iteration: both are identical up to the first empty cluster).
+    for n_iter in range(1, ours["n_iter"] + 1):
+        labels = pn_kmeans(X, None, n_clusters, init=centres, max_iter=n_iter)["labels_pos"]
+        assume(np.all(np.bincount(labels, minlength=n_clusters) > 0))
     ref = _sklearn_lloyd(X, centres)
     assert ours["converged"] and not ours["cycled"]
     assert_array_equal(ours["labels_pos"], ref.labels_)
