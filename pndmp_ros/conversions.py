@@ -89,7 +89,7 @@ class MessageFactory:
         return self.cls(type_name)(**fields)
 
     def _seq(self, a, dtype, typecode):
-        """A sequence field value: a flat numpy array, or an ``array.array`` (rclpy's type)."""
+        """Make a sequence field value: a flat numpy array, or an ``array.array`` (rclpy's)."""
         a = np.ascontiguousarray(a, dtype=dtype).reshape(-1)
         if self.sequences == "numpy":
             return a
