@@ -19,6 +19,9 @@ $(VENV)/.installed: setup.py
 
 test: venv
 	$(PY) -m flake8 pndmp_core pndmp_ros pndmp_sim_bridge launch bench test
+	# the docstring checks of ament_pep257 (test/ros/test_pep257.py), also where ament is absent
+	$(PY) -m pydocstyle --convention=numpy --add-ignore=D100,D101,D102,D103,D104,D105,D106,D107 \
+	    pndmp_ros launch test/ros
 	$(PY) -m pytest -q test
 
 # the paper's headline experiment in simulation (detect, plan, DAgger until the bottle is

@@ -35,6 +35,7 @@ setup(
             "gmr>=1.6",
             "catkin_pkg>=1.0",
             "flake8>=6.0",
+            "pydocstyle>=6.3",
             "tqdm>=4.60",
         ],
         "bench": ["scikit-learn>=1.3", "gmr>=1.6", "movement-primitives>=0.7", "pytransform3d>=3.0"],
