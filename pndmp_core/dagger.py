@@ -195,11 +195,13 @@ def _raised_cosine(offsets, half_width):
     return 0.5 * (1.0 + np.cos(np.pi * u))
 
 
-def informative_negative(planned, contacts, *, push=0.5, window=30, executed=None):
+def informative_negative(planned, contacts, *, push=0.5, window=30, executed=None,
+                         perpendicular=False):
     """Build the informative negative of a failed rollout (spec 7).
 
     The path (``executed`` extended by ``planned`` from where it was cut, or ``planned``) is
-    displaced toward the failure, into the obstacle along each contact normal, by ``push``
+    displaced toward the failure, into the obstacle along each contact normal (or only its part
+    across the path, see ``perpendicular``), by ``push``
     times the contact depth, smoothly over a raised-cosine window of half-width ``window``
     samples around each contact; far from every contact the path is unchanged. Around several
     contacts the displacement vectors are averaged with the depth-weighted window weights
@@ -226,6 +228,20 @@ def informative_negative(planned, contacts, *, push=0.5, window=30, executed=Non
     executed : array-like of shape (n_exec, n_dims), optional
         The executed path when it differs from the plan (e.g. cut short at a collision); its
         samples replace the plan's first ``n_exec`` ones.
+    perpendicular : bool, default=False
+        Remove from each contact normal its component along the path (the unit tangent of
+        the base path at the contact, central differences), so that a normal along the path
+        displaces nothing: a displacement along the path only retimes it. Motivation: a
+        kinematic rollout that passes *through* an obstacle (the Panda's fingers through a
+        box in ``pndmp demo obstacle``) gets the penetration solver's exit direction, which
+        near the faces the motion enters and leaves is along the motion (mean normal (0.46,
+        0, -0.33) in the task frame, depths up to 55 mm for a 13 mm deficit); projected, every
+        negative of that demo was displaced 8-9 mm straight into the box instead of up to
+        15 mm along the track. Measured, it does not pay: that demo still fails (clearance
+        -7 to -13 mm over 8 iterations, as without it), the obstacle2d experiment solves
+        1 of 4 cases (informative) and 1 of 4 (density) against 3 and 4 of 4 with the normals
+        as given, and the grasp demo's transfer clears at iteration 3 instead of 2. Hence
+        off by default; kept as the measured variant.
 
     Returns
     -------
@@ -265,6 +281,11 @@ def informative_negative(planned, contacts, *, push=0.5, window=30, executed=Non
     if np.any(norms <= 0):
         raise ValueError("contact normals must be non-zero vectors.")
     normals = normals / norms
+    if perpendicular:
+        tangent = np.gradient(base, axis=0)[index.astype(int)]
+        tn = np.linalg.norm(tangent, axis=1, keepdims=True)
+        tangent = np.divide(tangent, tn, out=np.zeros_like(tangent), where=tn > 0)
+        normals = normals - np.sum(normals * tangent, axis=1, keepdims=True) * tangent
     depth = np.array([float(c.depth) for c in contacts])
     if np.any(depth < 0) or not np.all(np.isfinite(depth)):
         raise ValueError(f"contact depths must be finite and >= 0, got {depth.tolist()}.")

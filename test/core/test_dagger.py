@@ -35,6 +35,34 @@ def test_informative_negative_single_contact_closed_form():
     np.testing.assert_allclose(neg[131:], plan[131:], atol=0)
 
 
+def test_informative_negative_keeps_only_the_part_across_the_path():
+    plan = _line()                                   # along +x
+    tilted = Contact(index=100, point=plan[100], normal=np.array([1.0, 1.0]), depth=0.8)
+    neg = informative_negative(plan, [tilted], push=0.5, window=30, perpendicular=True)
+    # the unit normal (1, 1)/sqrt(2) without its x part: (0, 1/sqrt(2)), times push * depth
+    np.testing.assert_allclose(neg[100] - plan[100], [0.0, 0.4 / np.sqrt(2)], atol=1e-12)
+    head_on = Contact(index=100, point=plan[100], normal=np.array([1.0, 0.0]), depth=0.8)
+    np.testing.assert_allclose(informative_negative(plan, [head_on], perpendicular=True), plan,
+                               atol=1e-12)
+    # the default: the normals as given
+    raw = informative_negative(plan, [tilted], push=0.5, window=30)
+    np.testing.assert_allclose(raw[100] - plan[100], [0.4 / np.sqrt(2)] * 2, atol=1e-12)
+
+
+def test_informative_negative_tangent_follows_a_curved_path():
+    a = np.linspace(0.0, np.pi, 181)
+    arc = np.column_stack([np.cos(a), np.sin(a)])    # unit half circle
+    i = 60
+    tangent = np.array([-np.sin(a[i]), np.cos(a[i])])
+    inward = -arc[i]
+    normal = inward + 3.0 * tangent                   # mostly along the motion
+    neg = informative_negative(arc, [Contact(i, arc[i], normal, 1.0)], push=1.0, window=20,
+                               perpendicular=True)
+    d = neg[i] - arc[i]
+    # what is left is the inward part only: |normal| = sqrt(10), inward component 1
+    np.testing.assert_allclose(d, inward / np.sqrt(10.0), atol=1e-3)
+
+
 def test_informative_negative_does_not_mutate_inputs():
     plan = _line()
     keep = plan.copy()
