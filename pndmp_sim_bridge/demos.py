@@ -418,16 +418,32 @@ def obstacle_demo(out_dir=None, seed=0, max_iter=6, *, gui=False, negative_weigh
     path there; every colliding rollout becomes an informative negative and the model is
     refitted until the reach is collision-free with the safety margin.
 
-    Measured (seed 0, pndmp_core as of this commit): not cleared within 6 iterations; the
-    clearance moved erratically between -14 and -8 mm (1 cm obstacle), and between +0.5 and
-    -3.4 mm for a 2 mm graze, while the PNEM fits on the lambda path stalled
-    (``stalled_``, 0 iterations) and the lambda = 0 EM fit of these reach demonstrations did
-    not converge. The lambda = 0 baseline repeats the same collision. Later (PNEM with the
-    gradient fallback, no covariance cap): still not cleared within 8 iterations (clearance
-    -9.9, -7.6, -13.5, -10.0, -8.9, -10.9 mm ...); with spec 7's optional policy of raising
-    the request-time lambda by 0.6 when the plan stops moving (``dagger(lambda_step=0.6,
-    lambda_max=2.0)``) the rollout is collision-free at iteration 7, but only by destroying the
-    motion (shape RMSE 162 mm against 11-18 mm before), which the spec counts as a failure.
+    Measured (seed 0): not cleared. Over 8 iterations the clearance reads -9.9, -7.7, -8.1,
+    -10.4, -9.0, -9.5, -7.4, -12.2 mm (the safety margin asks for +3 mm); the lambda = 0
+    baseline repeats -9.9 mm. Variants, all failing within 8 iterations: K = 10 (best
+    -6.3 mm), K = 10 with lambda 0.9 (-5.2 mm), ``reg`` 1e-2 (-4.9 mm), no trust region
+    (erratic), mass floor 0.2, push 1 and 2, spec 7's lambda-step policy (0.3 up to 1.5:
+    -5.5 mm; 0.6 up to 2.0 cleared at iteration 7 with a 162 mm shape RMSE, i.e. by destroying
+    the motion), contact normals projected across the path (``informative_negative(...,
+    perpendicular=True)``: -8.4 to -12.7 mm), and, with those projected normals, shallower
+    obstacles (2, 4 and 6 mm into the plan, seeds 0 and 1: best clearances -0.8/+1.3,
+    -3.1/-1.9, -3.1/-4.4 mm).
+
+    Why (measured with ``docs/diagnostics/obstacle_response.py``, no simulator): one refit
+    with a negative displaced 8 mm *down* around mid-path should lift the plan, one displaced
+    *up* should lower it, and the plan itself should leave it alone. Mean mid-path height
+    change over 5 demonstration seeds, K = 6: -0.71 / -1.61 / -0.46 mm (down / up / none),
+    per-seed values from -9.4 to +5.2 mm; K = 10: +1.02 / -0.42 / -0.61; ``reg`` 1e-2:
+    +1.37 / -1.59 / -0.93. The response to the negative's direction is at the level of the
+    refit's own noise, a few mm, while this obstacle asks for 13 mm. The lambda = 0 mixture
+    of these six smooth reaches has near-singular components (smallest eigenvalues, standardised
+    units: 2 of 6 at the 1e-6 floor, 3 more at 2e-5 to 5e-5), so L can be raised most by thinning
+    components away from the negative rather than by moving the mean path: at lambda 0.15
+    the fit raised L from 2.54 to 6.88 per sample while the GMR forcing in the negative's
+    window moved 0.13 the wrong way, and every fit on the lambda path stalled. Without the
+    monotone acceptance (the plain safeguarded signed M-step; the same synthetic negative,
+    re-made from each new plan) the first refit lifts the plan 12.4 mm, and the following ones
+    swing -15.5, +2.1, -2.6, +10.2, -18.7 mm.
 
     Returns
     -------
