@@ -11,12 +11,15 @@ demo's reach, and refits once with one negative:
 - ``up``: the same displacement upwards: a refit that works lowers the plan;
 - ``none``: the plan itself (spec 7: it should not move the plan much at all).
 
-It prints the change of the plan's height at mid-path (mm) per seed. No simulator is
-needed. Usage::
+It prints the change of the plan's height at mid-path (mm) per seed. With ``--sweep`` it
+instead refits once per displacement (2 to 32 mm down, seed 0) and prints the lift each one
+gives: a well-behaved refit lifts more for a deeper negative. No simulator is needed. Usage::
 
     .venv/bin/python docs/diagnostics/obstacle_response.py [--components K] [--reg R]
+        [--sweep] [--extra "{'trust_region': None}"]
 """
 import argparse
+import ast
 import copy
 import warnings
 
@@ -28,31 +31,57 @@ from pndmp_sim_bridge import demos
 from pndmp_sim_bridge._frame import TaskFrame
 from pndmp_sim_bridge._scene import SceneConfig
 
+EXTRA = {}
 
-def response(n_components, reg, seed, cfg):
-    """Mid-path height change (mm) after one refit, per negative direction."""
+
+def _setup(n_components, reg, seed, cfg):
+    """The demo's model, its task (in the transfer frame) and its plan."""
     demo = demos._reach_demonstrations(6, seed, cfg)
     fdemos = [(t, TaskFrame(p[0], p[-1]).to_task(p)) for t, p in demo]
     base = PNDMP(n_components, negative_weight=0.6, amplitude_scaling=True,
-                 covariance_cap=None, settle=False, reg=reg, random_state=seed).fit(fdemos)
+                 covariance_cap=None, settle=False, reg=reg, random_state=seed,
+                 **EXTRA).fit(fdemos)
     start = np.r_[cfg.cell_center(3), demos.OBSTACLE_REACH_HEIGHT]
     goal = np.r_[cfg.cell_center(5), demos.OBSTACLE_REACH_HEIGHT]
     frame = TaskFrame(start, goal)
     s0, g0 = frame.to_task(start), frame.to_task(goal)
-    plan = base.generate(s0, g0)
+    return base, s0, g0, base.generate(s0, g0)
+
+
+def _refit(base, s0, g0, plan, negative):
+    model = copy.deepcopy(base)
+    model.partial_fit(negatives=[{"times": plan.t, "positions": negative,
+                                  "start": s0, "goal": g0}])
+    mid = len(plan.position) // 2
+    return 1e3 * (model.generate(s0, g0).position[mid, 2] - plan.position[mid, 2])
+
+
+def sweep(n_components, reg, cfg, displacements_mm=(2, 4, 8, 12, 16, 24, 32)):
+    """Mid-path lift (mm) after one refit, per downward displacement of the negative (mm)."""
+    base, s0, g0, plan = _setup(n_components, reg, 0, cfg)
+    p = plan.position
+    mid = len(p) // 2
+    out = {}
+    for d in displacements_mm:
+        contact = Contact(mid, p[mid], np.array([0.0, 0.0, -1.0]), 1e-3 * d)
+        negative = informative_negative(p, [contact], push=1.0, window=30)
+        out[d] = _refit(base, s0, g0, plan, negative)
+    return out
+
+
+def response(n_components, reg, seed, cfg):
+    """Mid-path height change (mm) after one refit, per negative direction."""
+    base, s0, g0, plan = _setup(n_components, reg, seed, cfg)
     p = plan.position
     mid = len(p) // 2
     out = {}
     for name, direction in (("down", -1.0), ("up", 1.0), ("none", None)):
-        model = copy.deepcopy(base)
         if direction is None:
             negative = p.copy()
         else:
             contact = Contact(mid, p[mid], np.array([0.0, 0.0, direction]), 0.016)
             negative = informative_negative(p, [contact], push=0.5, window=30)
-        model.partial_fit(negatives=[{"times": plan.t, "positions": negative,
-                                      "start": s0, "goal": g0}])
-        out[name] = 1e3 * (model.generate(s0, g0).position[mid, 2] - p[mid, 2])
+        out[name] = _refit(base, s0, g0, plan, negative)
     return out
 
 
@@ -61,9 +90,19 @@ def main(argv=None):
     parser.add_argument("--components", type=int, default=6)
     parser.add_argument("--reg", type=float, default=1e-6)
     parser.add_argument("--seeds", type=int, default=5)
+    parser.add_argument("--sweep", action="store_true")
+    parser.add_argument("--extra", default="{}",
+                        help="more PNDMP keyword arguments, a Python dict literal")
     args = parser.parse_args(argv)
+    EXTRA.update(ast.literal_eval(args.extra))
     warnings.filterwarnings("ignore")
     cfg = SceneConfig()
+    if args.sweep:
+        lift = sweep(args.components, args.reg, cfg)
+        print(f"K = {args.components}, reg = {args.reg:g}, seed 0: negative displaced down by"
+              " (mm) -> mid-path lift (mm)")
+        print("  ".join(f"{d}: {v:+.2f}" for d, v in lift.items()))
+        return
     rows = [response(args.components, args.reg, seed, cfg) for seed in range(args.seeds)]
     print(f"K = {args.components}, reg = {args.reg:g}: mid-path height change (mm)")
     print(f"{'seed':>4}  {'down':>6}  {'up':>6}  {'none':>6}")
