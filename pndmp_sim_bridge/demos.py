@@ -429,28 +429,28 @@ def obstacle_demo(out_dir=None, seed=0, max_iter=6, *, gui=False, negative_weigh
     obstacles (2, 4 and 6 mm into the plan, seeds 0 and 1: best clearances -0.8/+1.3,
     -3.1/-1.9, -3.1/-4.4 mm).
 
-    Why (measured with ``docs/diagnostics/obstacle_response.py``, no simulator): one refit
-    with a negative displaced 8 mm *down* around mid-path should lift the plan, one displaced
-    *up* should lower it, and the plan itself should leave it alone. Mean mid-path height
-    change over 5 demonstration seeds, K = 6: -0.71 / -1.61 / -0.46 mm (down / up / none),
-    per-seed values from -9.4 to +5.2 mm; K = 10: +1.02 / -0.42 / -0.61; ``reg`` 1e-2:
-    +1.37 / -1.59 / -0.93. The response to the negative's direction is at the level of the
-    refit's own noise, a few mm, while this obstacle asks for 13 mm. Nor does it grow with
-    the displacement (``--sweep``, seed 0, one refit per negative displaced 2, 4, 8, 12, 16,
-    24, 32 mm down): K = 6 lifts -0.5, -3.7, -0.8, +0.6, +0.8, +1.0, +1.2 mm; K = 10 +0.6,
-    +0.4, +1.2, +1.9, +0.8, +0.4, +0.4 mm. The same holds on the height alone (a 1-D DMP
-    of z, K = 6): +1.2, +7.6, +13.0, -3.9, -4.7, -1.8, -3.8 mm, so it is not the coupling with
-    the along-track forcing. Wider windows (60, 80, 100 samples) and negatives made from the
-    first plan (with or without accumulating the push over iterations) did not clear it
-    either, in a simulator-free loop asking for 13 mm at mid-path. The lambda = 0 mixture
-    of these six smooth reaches has near-singular components (smallest eigenvalues, standardised
-    units: 2 of 6 at the 1e-6 floor, 3 more at 2e-5 to 5e-5), so L can be raised most by thinning
-    components away from the negative rather than by moving the mean path: at lambda 0.15
-    the fit raised L from 2.54 to 6.88 per sample while the GMR forcing in the negative's
-    window moved 0.13 the wrong way, and every fit on the lambda path stalled. Without the
-    monotone acceptance (the plain safeguarded signed M-step; the same synthetic negative,
-    re-made from each new plan) the first refit lifts the plan 12.4 mm, and the following ones
-    swing -15.5, +2.1, -2.6, +10.2, -18.7 mm.
+    Why (measured with ``docs/diagnostics/obstacle_response.py``, no simulator): one refit with
+    a negative displaced 8 mm *down* around mid-path should lift the plan, one displaced *up*
+    should lower it, and the plan itself should leave it alone. Mean mid-path height change
+    over 5 demonstration seeds, K = 6: -0.71 / -1.61 / -0.46 mm (down / up / none), per-seed
+    values from -9.4 to +5.2 mm; K = 10: +1.02 / -0.42 / -0.61; ``reg`` 1e-2: +1.37 / -1.59 /
+    -0.93. The response to the negative's direction is at the level of the refit's own noise, a
+    few mm, while this obstacle asks for 13 mm. Nor does it grow with the displacement
+    (``--sweep``, seed 0, one refit per negative displaced 2, 4, 8, 12, 16, 24, 32 mm down): K
+    = 6 lifts -0.5, -3.7, -0.8, +0.6, +0.8, +1.0, +1.2 mm; K = 10 +0.6, +0.4, +1.2, +1.9, +0.8,
+    +0.4, +0.4 mm. The same holds on the height alone (a 1-D DMP of z, ``--height-only``, K =
+    6): +1.2, +7.6, +13.0, -3.9, -4.7, -1.8, -3.8 mm: not the coupling with the along-track
+    forcing. Wider windows (60, 80, 100 samples) and negatives made from the first plan (with
+    or without accumulating the push over iterations) did not clear it either, in a
+    simulator-free loop asking for 13 mm at mid-path. The lambda = 0 mixture of these six
+    smooth reaches has near-singular components (smallest eigenvalues, standardised units: 2 of
+    6 at the 1e-6 floor, 3 more at 2e-5 to 5e-5), so L can be raised most by thinning
+    components away from the negative rather than by moving the mean path: at lambda 0.15 the
+    fit raised L from 2.54 to 6.88 per sample while the GMR forcing in the negative's window
+    moved 0.13 the wrong way, and every fit on the lambda path stalled. Without the monotone
+    acceptance (the plain safeguarded signed M-step; the same synthetic negative, re-made from
+    each new plan) the first refit lifts the plan 12.4 mm, and the following ones swing -15.5,
+    +2.1, -2.6, +10.2, -18.7 mm.
 
     Returns
     -------

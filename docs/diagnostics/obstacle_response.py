@@ -16,7 +16,7 @@ instead refits once per displacement (2 to 32 mm down, seed 0) and prints the li
 gives: a well-behaved refit lifts more for a deeper negative. No simulator is needed. Usage::
 
     .venv/bin/python docs/diagnostics/obstacle_response.py [--components K] [--reg R]
-        [--sweep] [--extra "{'trust_region': None}"]
+        [--sweep] [--height-only] [--extra "{'trust_region': None}"]
 """
 import argparse
 import ast
@@ -32,20 +32,28 @@ from pndmp_sim_bridge._frame import TaskFrame
 from pndmp_sim_bridge._scene import SceneConfig
 
 EXTRA = {}
+DIMS = [0, 1, 2]     # task-frame dimensions modelled (--height-only: [2])
 
 
 def _setup(n_components, reg, seed, cfg):
     """The demo's model, its task (in the transfer frame) and its plan."""
     demo = demos._reach_demonstrations(6, seed, cfg)
-    fdemos = [(t, TaskFrame(p[0], p[-1]).to_task(p)) for t, p in demo]
+    fdemos = [(t, TaskFrame(p[0], p[-1]).to_task(p)[:, DIMS]) for t, p in demo]
     base = PNDMP(n_components, negative_weight=0.6, amplitude_scaling=True,
                  covariance_cap=None, settle=False, reg=reg, random_state=seed,
                  **EXTRA).fit(fdemos)
     start = np.r_[cfg.cell_center(3), demos.OBSTACLE_REACH_HEIGHT]
     goal = np.r_[cfg.cell_center(5), demos.OBSTACLE_REACH_HEIGHT]
     frame = TaskFrame(start, goal)
-    s0, g0 = frame.to_task(start), frame.to_task(goal)
+    s0, g0 = frame.to_task(start)[DIMS], frame.to_task(goal)[DIMS]
     return base, s0, g0, base.generate(s0, g0)
+
+
+def _down(sign):
+    """Unit vector along the height (the last modelled dimension), times ``sign``."""
+    v = np.zeros(len(DIMS))
+    v[-1] = sign
+    return v
 
 
 def _refit(base, s0, g0, plan, negative):
@@ -53,7 +61,7 @@ def _refit(base, s0, g0, plan, negative):
     model.partial_fit(negatives=[{"times": plan.t, "positions": negative,
                                   "start": s0, "goal": g0}])
     mid = len(plan.position) // 2
-    return 1e3 * (model.generate(s0, g0).position[mid, 2] - plan.position[mid, 2])
+    return 1e3 * (model.generate(s0, g0).position[mid, -1] - plan.position[mid, -1])
 
 
 def sweep(n_components, reg, cfg, displacements_mm=(2, 4, 8, 12, 16, 24, 32)):
@@ -63,7 +71,7 @@ def sweep(n_components, reg, cfg, displacements_mm=(2, 4, 8, 12, 16, 24, 32)):
     mid = len(p) // 2
     out = {}
     for d in displacements_mm:
-        contact = Contact(mid, p[mid], np.array([0.0, 0.0, -1.0]), 1e-3 * d)
+        contact = Contact(mid, p[mid], _down(-1.0), 1e-3 * d)
         negative = informative_negative(p, [contact], push=1.0, window=30)
         out[d] = _refit(base, s0, g0, plan, negative)
     return out
@@ -79,7 +87,7 @@ def response(n_components, reg, seed, cfg):
         if direction is None:
             negative = p.copy()
         else:
-            contact = Contact(mid, p[mid], np.array([0.0, 0.0, direction]), 0.016)
+            contact = Contact(mid, p[mid], _down(direction), 0.016)
             negative = informative_negative(p, [contact], push=0.5, window=30)
         out[name] = _refit(base, s0, g0, plan, negative)
     return out
@@ -91,10 +99,14 @@ def main(argv=None):
     parser.add_argument("--reg", type=float, default=1e-6)
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--sweep", action="store_true")
+    parser.add_argument("--height-only", action="store_true",
+                        help="model the height alone (a 1-D DMP of z)")
     parser.add_argument("--extra", default="{}",
                         help="more PNDMP keyword arguments, a Python dict literal")
     args = parser.parse_args(argv)
     EXTRA.update(ast.literal_eval(args.extra))
+    if args.height_only:
+        DIMS[:] = [2]
     warnings.filterwarnings("ignore")
     cfg = SceneConfig()
     if args.sweep:
