@@ -6,11 +6,54 @@ frame goes to the detector, whose ``bottle_pose`` is where the plan starts; demo
 -> label -> retrain -> ``model`` -> the server swaps it -> ``plan`` -> ``execute`` in the
 bridge -> a collided rollout, its contacts and (``auto_mark_collisions``) ``mark_negative``
 -> the collector marks it and builds the informative negative -> retrain (warm start) -> a
-new model and a changed plan.
+new model -> plan again, until a plan executes without collision (at most ``MAX_CYCLES``).
+
+The scenario is the regime in which PNDMP DAgger is expected to work: a correction that is
+small against the spread of the positive demonstrations. (Its counterparts are documented
+failures: demonstrations on both sides of an obstacle on the straight line, spec 7, where the
+mean runs through the middle; and corrections large against the spread, see
+``pndmp_sim_bridge.demos.obstacle_demo``.)
+
+- The operator moves the hand 0.30 m in -x, 0.14 m above the cap, and always passes on the +y
+  side of where a pillar stands, with a natural variation: arc widths uniform in 9-13 cm,
+  heights in 1-4 cm (6 demonstrations per seed).
+- The pillar (6 x 4 x 20 cm, unmodelled) stands beside the straight line at mid-span, on the
+  inside of the arcs; the open hand reaches about 10 cm from the grasp target to -y and
+  grazes its vertical edges. For each seed it is placed (moved along y, Newton on the
+  kinematic rollout's clearance) so that that seed's first plan penetrates it by ``GRAZE``.
+- Every seed in ``SEEDS`` (the first three, declared before measuring) runs the whole loop;
+  the test asserts the wiring in every cycle of every seed, that every first plan collides,
+  and that at least ``MIN_CLEARED`` of the seeds reach a collision-free plan within
+  ``MAX_CYCLES``: the loop is not robust enough to promise it for every seed.
+
+Measured while designing it (a sweep script over this wiring: n_components 4, lambda 0.5,
+push 0.5, kinematic playback, contact depth = penetration, no safety margin; pndmp_core at
+1bf4def, informative negatives with the contact normals as given), the pillar calibrated for
+each (seed, depth) so that the first plan penetrates by that depth, then moved by -0.2, -0.1,
+0, +0.1, +0.2 mm along y; the cycle at which the plan was collision-free, "-" = not within 6:
+
+=====  ===============  ===============  ===============  ===============  ===============
+seed   1 mm             2 mm             3 mm             5 mm             8 mm
+=====  ===============  ===============  ===============  ===============  ===============
+0      3  -  6  -  -    5  -  3  2  6    -  2  -  2  6    -  -  -  -  -    -  -  -  -  -
+1      4  2  3  3  4    3  4  3  3  3    3  3  4  3  5    6  5  -  -  -    -  -  5  6  -
+2      2  2  2  2  2    2  5  4  2  2    2  2  2  2  2    -  -  -  4  -    -  -  -  -  -
+=====  ===============  ===============  ===============  ===============  ===============
+
+Cleared within 4 cycles: 1-3 mm in 33 of 45 runs (seed 0: 5 of 15), 5-8 mm in 1 of 30
+(within 6: 5 of 30). The outcome is not a smooth function of the scene: 0.1 mm of pillar
+position can turn 2 cycles into a failure, because a refit after one negative moves the plan
+by several mm either way (seed 0, 3 mm: penetration 3.0, 6.7, 1.1, 10.0, 2.9, 39.1 mm over 6
+cycles; in the runs inspected every PNEM fit on the lambda path ended stalled). Also
+measured, not used (same grid): n_components 10 cleared 1-3 mm within 4 cycles in 22 of 45
+runs; push 2 and 4 at seed 0, 3 mm at 3 and 1 of 5 positions within 6 cycles (1 and 1 within
+4); with the normals' along-path part removed (``perpendicular=True``) 34 of 45 and 4 of 30.
+The final model's plan at lambda = 0 is the first plan again (the lambda = 0 fit sees the
+positives only) and still collides: the negatives act through lambda, which this test checks.
 """
 import numpy as np
 import pytest
-from ros_helpers import Bus, path_msg, plan_request
+from ros_helpers import Bus, make_typestore, path_msg, plan_request
 
 from pndmp_core.dagger import Contact, informative_negative
 from pndmp_core.perception import BottleDetector
@@ -27,33 +70,44 @@ from pndmp_sim_bridge import GraspScene, SimBridgeCore
 
 HEIGHT = 0.14      # m above the cap: where the motion starts
 SPAN = 0.30        # m travelled in -x
-PILLAR = ((0.03, 0.02, 0.10), 0.30)   # half extents, centre height (m): an unmodelled obstacle
+PILLAR_HALF = (0.03, 0.02, 0.10)   # m, half extents of the unmodelled pillar
+PILLAR_Z = 0.30     # m, centre height: it spans the hand's height
+PILLAR_Y0 = -0.06   # m from the straight line: where the calibration starts (clear of the hand)
+GRAZE = 0.003       # m, how deep each seed's first plan goes into the pillar
+SEEDS = (0, 1, 2)
+MIN_CLEARED = 2     # of len(SEEDS)
+MAX_CYCLES = 4      # plan -> execute -> mark -> retrain rounds allowed to clear the pillar
 
 
-def _demos(start, goal, n_demos=6, n=100, duration=2.0):
-    """Demonstrations bulging alternately to +y and -y around the straight line."""
+def _demos(start, goal, seed, n_demos=6, n=100, duration=2.0):
+    """An operator's arcs, all passing on the +y side: widths 9-13 cm, heights 1-4 cm."""
+    rng = np.random.default_rng(seed)
     t = np.linspace(0.0, duration, n)
     s = t / duration
     u = s**3 * (10 - 15 * s + 6 * s**2)
     out = []
-    for k in range(n_demos):
+    for _ in range(n_demos):
+        width, height = rng.uniform(0.09, 0.13), rng.uniform(0.01, 0.04)
         p = start + (goal - start) * u[:, None]
-        p[:, 1] += (0.20 + 0.01 * k) * (-1) ** k * np.sin(np.pi * u)
-        p[:, 2] += 0.02 * (1 + 0.3 * k) * np.sin(np.pi * u)
+        p[:, 1] += width * np.sin(np.pi * u)
+        p[:, 2] += height * np.sin(np.pi * u)
         out.append((t, p))
     return out
 
 
 @pytest.fixture(scope="module")
-def world(tmp_path_factory):
-    data_dir = tmp_path_factory.mktemp("data")
+def cap():
     probe = GraspScene(seed=0)
-    cap = probe.cap_top_center()
-    probe.close()
-    mid = cap + np.array([-SPAN / 2, 0.0, 0.0])
-    scene = GraspScene(seed=0, obstacles=[(PILLAR[0], (mid[0], mid[1], PILLAR[1]))])
-    from ros_helpers import make_typestore
+    try:
+        return probe.cap_top_center()
+    finally:
+        probe.close()
 
+
+def _wire(data_dir, cap):
+    """The four cores on one bus, the pillar beside the line at ``PILLAR_Y0``."""
+    pillar = np.array([cap[0] - SPAN / 2, cap[1] + PILLAR_Y0, PILLAR_Z])
+    scene = GraspScene(seed=0, obstacles=[(PILLAR_HALF, tuple(pillar))])
     typestore, aliases = make_typestore()
     factory = cv.MessageFactory.from_typestore(typestore, aliases)
     bus = Bus(typestore)
@@ -71,33 +125,93 @@ def world(tmp_path_factory):
     for node, core in (("trajectory_server", server), ("demo_collector", collector),
                        ("sim_bridge", bridge), ("bottle_detector", detector)):
         bus.attach(node, core)
-    yield {"bus": bus, "factory": factory, "scene": scene, "store": store, "server": server,
-           "collector": collector, "sim": bridge, "cap": cap}
-    collector.shutdown()
-    store.close()
-    scene.close()
+    return {"bus": bus, "factory": factory, "scene": scene, "store": store, "server": server,
+            "collector": collector, "sim": bridge, "cap": cap, "pillar": pillar}
 
 
-def test_camera_to_detector_gives_the_bottle_pose(world):
+def _close(world):
+    world["collector"].shutdown()
+    world["store"].close()
+    world["scene"].close()
+
+
+@pytest.fixture
+def world(tmp_path, cap):
+    w = _wire(tmp_path, cap)
+    yield w
+    _close(w)
+
+
+def _detect(world):
+    """Camera timer -> image -> detector -> ``bottle_pose``; returns the pose's position."""
     bus = world["bus"]
     bus.now = 5.0
     world["scene"].reset_robot()
     world["sim"].on_camera_timer(bus.now)       # what the node's camera timer calls
     (pose,) = bus.messages("bottle_pose")
     position, quat, frame, stamp = cv.pose_stamped_to_arrays(pose)
+    return position, quat, frame, stamp
+
+
+def test_camera_to_detector_gives_the_bottle_pose(world):
+    position, quat, frame, stamp = _detect(world)
     assert frame == "world" and stamp == 5.0
     np.testing.assert_allclose(position, world["cap"], atol=0.003)
     _, yaw = world["scene"].bottle_state()
     assert abs(np.angle(np.exp(1j * (cv.quaternion_to_yaw(quat) - yaw)))) < np.radians(5)
-    assert len(bus.messages("/joint_states")) == 1
-    world["detected"] = position
+    assert len(world["bus"].messages("/joint_states")) == 1
 
 
-def test_demonstrations_label_retrain_plan_execute_mark_retrain(world):
+def _place_pillar(world, y):
+    scene = world["scene"]
+    world["pillar"] = np.array([world["pillar"][0], world["cap"][1] + y, PILLAR_Z])
+    scene.client.resetBasePositionAndOrientation(scene.obstacle_ids[0],
+                                                 tuple(world["pillar"]), (0.0, 0.0, 0.0, 1.0))
+
+
+def _calibrate_pillar(world, plan, depth=GRAZE, tol=2e-5):
+    """Move the pillar along y until ``plan`` penetrates it by ``depth`` (m); returns it.
+
+    The clearance of the kinematic rollout (to the nearest body within 5 cm: the pillar, here)
+    falls one for one as the pillar moves to +y, towards the hand: Newton steps.
+    """
+    y = PILLAR_Y0
+    for _ in range(30):
+        _place_pillar(world, y)
+        world["scene"].reset_robot()
+        clearance = world["sim"].execute(plan).min_clearance     # played, not published
+        if abs(clearance + depth) < tol:
+            return clearance
+        y += clearance + depth
+    raise AssertionError(f"pillar calibration did not converge (clearance {clearance})")
+
+
+def _check_negative(world, rollout, plan, contacts):
+    """The negative the collector trains on for ``rollout`` is its informative negative."""
+    _, negatives, _, neg_ids = world["collector"].training_set()
+    assert neg_ids[-1] == rollout.id
+    push = world["collector"].negative_push
+    if len(rollout.points) < len(plan.positions):
+        expected = informative_negative(plan.positions, contacts, push=push,
+                                        executed=rollout.points)
+    else:
+        expected = informative_negative(rollout.points, contacts, push=push)
+    # ... up to the model's duration (x = 1): the settling tail is executed, not learned
+    model = world["collector"]._trained[0]
+    keep = int(np.sum(plan.times <= model.duration_ * (1 + 1e-9)))
+    assert keep < len(plan.times)
+    np.testing.assert_allclose(negatives[-1]["times"], plan.times[:keep], atol=2e-9)
+    np.testing.assert_allclose(negatives[-1]["positions"], expected[:keep], atol=1e-9)
+    np.testing.assert_array_equal(negatives[-1]["goal"], plan.positions[-1])
+
+
+def _dagger_over_the_bus(world, seed):
+    """Demonstrations -> label -> retrain -> (plan -> execute -> mark -> retrain)*; the plans."""
     bus, f, store = world["bus"], world["factory"], world["store"]
-    start = world["detected"] + np.array([0.0, 0.0, HEIGHT])
+    detected = _detect(world)[0]
+    start = detected + np.array([0.0, 0.0, HEIGHT])
     goal = start + np.array([-SPAN, 0.0, 0.0])
-    for k, (t, p) in enumerate(_demos(start, goal)):
+    for k, (t, p) in enumerate(_demos(start, goal, seed)):
         bus.deliver("/pndmp/demonstrations", path_msg(f, t, p, stamp=10.0 + k))
         resp = bus.call("label_demonstration",
                         f.make("std_srvs/srv/SetBool_Request", data=True))
@@ -105,55 +219,84 @@ def test_demonstrations_label_retrain_plan_execute_mark_retrain(world):
     resp = bus.call("retrain", f.make("std_srvs/srv/Trigger_Request"))
     assert resp.success and "fresh fit" in resp.message, resp.message
     assert world["server"].model_version == 1          # the model went over the topic
+    first = cv.path_to_arrays(bus.call("plan", plan_request(f, start, goal)).plan)
+    _calibrate_pillar(world, first)
 
-    bus.now = 100.0
-    first = bus.call("plan", plan_request(f, start, goal)).plan
-    first_arrays = cv.path_to_arrays(first)
-    np.testing.assert_allclose(first_arrays.positions[0], start, atol=1e-12)
-    assert np.linalg.norm(first_arrays.positions[-1] - goal) < 0.01
+    plans, collided = [], []
+    for cycle in range(1, MAX_CYCLES + 1):
+        bus.now = 100.0 * cycle          # the stamp that ties plan, rollout and contacts
+        plan_msg = bus.call("plan", plan_request(f, start, goal)).plan
+        plan = cv.path_to_arrays(plan_msg)
+        plans.append(plan)
+        np.testing.assert_allclose(plan.positions[0], start, atol=1e-12)
+        assert np.linalg.norm(plan.positions[-1] - goal) < 0.01
 
-    # execute the plan in the bridge: the pillar is in the way
-    world["scene"].reset_robot()
-    bus.deliver("/pndmp/execute", first)
-    (collided,) = bus.messages("rollout_collided")
-    assert collided.data
-    (contacts_msg,) = bus.messages("rollout_contacts")
-    assert len(contacts_msg.poses) > 0
-    assert len(bus.messages("mark_negative")) == 1     # auto_mark_collisions
-    (rollout,) = store.list(source="rollout")
-    assert rollout.label == "negative"
-    assert rollout.stamp == 100.0 and len(rollout.contacts) == len(contacts_msg.poses)
+        # execute the plan in the bridge
+        world["scene"].reset_robot()
+        n_marks = len(bus.messages("mark_negative"))
+        bus.deliver("/pndmp/execute", plan_msg)
+        collided.append(bus.messages("rollout_collided")[-1].data)
+        contacts_msg = bus.messages("rollout_contacts")[-1]
+        rollout = store.list(source="rollout")[-1]
+        assert len(store.list(source="rollout")) == cycle and rollout.stamp == bus.now
+        if not collided[-1]:
+            assert len(contacts_msg.poses) == 0 and rollout.label is None
+            assert len(bus.messages("mark_negative")) == n_marks
+            break
+        assert len(contacts_msg.poses) > 0
+        assert len(bus.messages("mark_negative")) == n_marks + 1   # auto_mark_collisions
+        assert rollout.label == "negative"
+        assert len(rollout.contacts) == len(contacts_msg.poses)
+        contacts = [Contact(index=c["index"], point=np.asarray(c["point"]),
+                            normal=np.asarray(c["normal"]), depth=c["depth"])
+                    for c in rollout.contacts]
+        if cycle == 1:
+            # the scenario: the learned plan grazes the pillar by a few millimetres
+            assert 0.002 < max(c.depth for c in contacts) < 0.004
+        # the contacts are on the pillar, which the hand passes on its +y side: the normals
+        # point from the robot into it, to -y
+        lo = world["pillar"] - np.array(PILLAR_HALF) - 0.01
+        hi = world["pillar"] + np.array(PILLAR_HALF) + 0.01
+        for c in contacts:
+            assert np.all(c.point > lo) and np.all(c.point < hi)
+            assert c.normal[1] < 0
+        _check_negative(world, rollout, plan, contacts)
 
-    # the negative the collector trains on is the informative negative of that rollout
-    _, negatives, _, neg_ids = world["collector"].training_set()
-    assert neg_ids == [rollout.id]
-    contacts = [Contact(index=c["index"], point=np.asarray(c["point"]),
-                        normal=np.asarray(c["normal"]), depth=c["depth"])
-                for c in rollout.contacts]
-    push = world["collector"].negative_push
-    if len(rollout.points) < len(first_arrays.positions):
-        expected = informative_negative(first_arrays.positions, contacts, push=push,
-                                        executed=rollout.points)
-    else:
-        expected = informative_negative(rollout.points, contacts, push=push)
-    # ... up to the model's duration (x = 1): the settling tail is executed, not learned
-    model = world["collector"]._trained[0]
-    keep = int(np.sum(first_arrays.times <= model.duration_ * (1 + 1e-9)))
-    assert keep < len(first_arrays.times)
-    np.testing.assert_allclose(negatives[0]["times"], first_arrays.times[:keep], atol=2e-9)
-    np.testing.assert_allclose(negatives[0]["positions"], expected[:keep], atol=1e-9)
-    np.testing.assert_array_equal(negatives[0]["goal"], first_arrays.positions[-1])
-    # the contacts are on the pillar side of the robot: normals point into the obstacle,
-    # whose centre is on the straight line between start and goal
-    mid = (start + goal) / 2
-    for c in contacts:
-        assert np.dot(c.normal, mid - c.point) > -0.05
+        resp = bus.call("retrain", f.make("std_srvs/srv/Trigger_Request"))
+        assert resp.success and "warm start, +0 positives, +1 negatives" in resp.message, \
+            resp.message
+        assert world["server"].model_version == cycle + 1
+        assert len(bus.messages("model")) == cycle + 1
 
-    resp = bus.call("retrain", f.make("std_srvs/srv/Trigger_Request"))
-    assert resp.success and "warm start, +0 positives, +1 negatives" in resp.message, \
-        resp.message
-    assert world["server"].model_version == 2
-    second = cv.path_to_arrays(bus.call("plan", plan_request(f, start, goal)).plan)
-    n = min(len(second.positions), len(first_arrays.positions))
-    assert np.abs(second.positions[:n] - first_arrays.positions[:n]).max() > 1e-4
-    assert len(bus.messages("model")) == 2
+    return start, goal, plans, collided
+
+
+def test_demonstrations_label_retrain_then_dagger_until_collision_free(tmp_path, cap):
+    outcomes = {}
+    for seed in SEEDS:
+        world = _wire(tmp_path / f"seed{seed}", cap)
+        try:
+            bus, f = world["bus"], world["factory"]
+            start, goal, plans, collided = _dagger_over_the_bus(world, seed)
+            # the first plan collided: whatever cleared the pillar is the negatives ...
+            assert collided[0], f"seed {seed}: the scenario needs a first plan that collides"
+            outcomes[seed] = collided
+            if collided[-1]:
+                continue
+            n = min(len(plans[0].positions), len(plans[-1].positions))
+            assert np.abs(plans[-1].positions[:n] - plans[0].positions[:n]).max() > 1e-3
+            # ... acting through lambda: the last model at negative_weight 0 (its lambda = 0
+            # fit sees the positives only) plans the first, colliding path again
+            world["server"].set_negative_weight(0.0)
+            try:
+                plain = cv.path_to_arrays(bus.call("plan", plan_request(f, start, goal)).plan)
+            finally:
+                world["server"].set_negative_weight(0.5)
+            np.testing.assert_allclose(plain.positions, plans[0].positions, atol=1e-9)
+            world["scene"].reset_robot()
+            assert not world["sim"].execute(plain).success     # played without publishing
+        finally:
+            _close(world)
+    cleared = [seed for seed, c in outcomes.items() if not c[-1]]
+    assert len(cleared) >= MIN_CLEARED, \
+        f"collision-free within {MAX_CYCLES} cycles for seeds {cleared} only: {outcomes}"
