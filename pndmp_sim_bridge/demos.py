@@ -440,17 +440,18 @@ def obstacle_demo(out_dir=None, seed=0, max_iter=6, *, gui=False, negative_weigh
     = 6 lifts -0.5, -3.7, -0.8, +0.6, +0.8, +1.0, +1.2 mm; K = 10 +0.6, +0.4, +1.2, +1.9, +0.8,
     +0.4, +0.4 mm. The same holds on the height alone (a 1-D DMP of z, ``--height-only``, K =
     6): +1.2, +7.6, +13.0, -3.9, -4.7, -1.8, -3.8 mm: not the coupling with the along-track
-    forcing. Wider windows (60, 80, 100 samples) and negatives made from the first plan (with
-    or without accumulating the push over iterations) did not clear it either, in a
-    simulator-free loop asking for 13 mm at mid-path. The lambda = 0 mixture of these six
-    smooth reaches has near-singular components (smallest eigenvalues, standardised units: 2 of
-    6 at the 1e-6 floor, 3 more at 2e-5 to 5e-5), so L can be raised most by thinning
-    components away from the negative rather than by moving the mean path: at lambda 0.15 the
-    fit raised L from 2.54 to 6.88 per sample while the GMR forcing in the negative's window
-    moved 0.13 the wrong way, and every fit on the lambda path stalled. Without the monotone
-    acceptance (the plain safeguarded signed M-step; the same synthetic negative, re-made from
-    each new plan) the first refit lifts the plan 12.4 mm, and the following ones swing -15.5,
-    +2.1, -2.6, +10.2, -18.7 mm.
+    forcing; nor with more demonstrations (``--demos 12``: -1.7, +7.6, +1.6, +4.3, +2.8, +0.7,
+    +6.2 mm; ``--demos 24``: -0.5, +0.7, +1.0, +5.0, +1.7, +0.1, +0.3 mm). Wider windows (60,
+    80, 100 samples) and negatives made from the first plan (with or without accumulating the
+    push over iterations) did not clear it either, in a simulator-free loop asking for 13 mm at
+    mid-path. The lambda = 0 mixture of these six smooth reaches has near-singular components
+    (smallest eigenvalues, standardised units: 2 of 6 at the 1e-6 floor, 3 more at 2e-5 to
+    5e-5), so L can be raised most by thinning components away from the negative rather than by
+    moving the mean path: at lambda 0.15 the fit raised L from 2.54 to 6.88 per sample while
+    the GMR forcing in the negative's window moved 0.13 the wrong way, and every fit on the
+    lambda path stalled. Without the monotone acceptance (the plain safeguarded signed M-step;
+    the same synthetic negative, re-made from each new plan) the first refit lifts the plan
+    12.4 mm, and the following ones swing -15.5, +2.1, -2.6, +10.2, -18.7 mm.
 
     Returns
     -------

@@ -16,7 +16,7 @@ instead refits once per displacement (2 to 32 mm down, seed 0) and prints the li
 gives: a well-behaved refit lifts more for a deeper negative. No simulator is needed. Usage::
 
     .venv/bin/python docs/diagnostics/obstacle_response.py [--components K] [--reg R]
-        [--sweep] [--height-only] [--extra "{'trust_region': None}"]
+        [--sweep] [--height-only] [--demos N] [--extra "{'trust_region': None}"]
 """
 import argparse
 import ast
@@ -33,11 +33,12 @@ from pndmp_sim_bridge._scene import SceneConfig
 
 EXTRA = {}
 DIMS = [0, 1, 2]     # task-frame dimensions modelled (--height-only: [2])
+N_DEMOS = [6]        # reach demonstrations (--demos)
 
 
 def _setup(n_components, reg, seed, cfg):
     """The demo's model, its task (in the transfer frame) and its plan."""
-    demo = demos._reach_demonstrations(6, seed, cfg)
+    demo = demos._reach_demonstrations(N_DEMOS[0], seed, cfg)
     fdemos = [(t, TaskFrame(p[0], p[-1]).to_task(p)[:, DIMS]) for t, p in demo]
     base = PNDMP(n_components, negative_weight=0.6, amplitude_scaling=True,
                  covariance_cap=None, settle=False, reg=reg, random_state=seed,
@@ -99,6 +100,7 @@ def main(argv=None):
     parser.add_argument("--reg", type=float, default=1e-6)
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--sweep", action="store_true")
+    parser.add_argument("--demos", type=int, default=6, help="number of demonstrations")
     parser.add_argument("--height-only", action="store_true",
                         help="model the height alone (a 1-D DMP of z)")
     parser.add_argument("--extra", default="{}",
@@ -107,6 +109,7 @@ def main(argv=None):
     EXTRA.update(ast.literal_eval(args.extra))
     if args.height_only:
         DIMS[:] = [2]
+    N_DEMOS[0] = args.demos
     warnings.filterwarnings("ignore")
     cfg = SceneConfig()
     if args.sweep:
