@@ -420,14 +420,15 @@ def obstacle_demo(out_dir=None, seed=0, max_iter=6, *, gui=False, negative_weigh
 
     Measured (seed 0): not cleared. Over 8 iterations the clearance reads -9.9, -7.7, -8.1,
     -10.4, -9.0, -9.5, -7.4, -12.2 mm (the safety margin asks for +3 mm); the lambda = 0
-    baseline repeats -9.9 mm. Variants, all failing within 8 iterations: K = 10 (best
-    -6.3 mm), K = 10 with lambda 0.9 (-5.2 mm), ``reg`` 1e-2 (-4.9 mm), no trust region
-    (erratic), mass floor 0.2, push 1 and 2, spec 7's lambda-step policy (0.3 up to 1.5:
-    -5.5 mm; 0.6 up to 2.0 cleared at iteration 7 with a 162 mm shape RMSE, i.e. by destroying
-    the motion), contact normals projected across the path (``informative_negative(...,
-    perpendicular=True)``: -8.4 to -12.7 mm), and, with those projected normals, shallower
-    obstacles (2, 4 and 6 mm into the plan, seeds 0 and 1: best clearances -0.8/+1.3,
-    -3.1/-1.9, -3.1/-4.4 mm).
+    baseline repeats -9.9 mm. Variants, all failing within 8 iterations. With the normals as
+    given: no trust region (erratic), mass floor 0.2, push 1 and 2, spec 7's lambda-step
+    policy 0.6 up to 2.0 (collision-free at iteration 7, but with a 162 mm shape RMSE, i.e. by
+    destroying the motion), and shallower obstacles, 2 and 4 mm into the plan, seeds 0, 1, 2
+    (best clearances +0.26, +0.03, -2.28 mm and -2.82, -0.04, -2.90 mm). With the contact
+    normals projected across the path (``informative_negative(..., perpendicular=True)``:
+    -8.4 to -12.7 mm): K = 10 (best -6.3 mm), K = 10 with lambda 0.9 (-5.2 mm), ``reg`` 1e-2
+    (-4.9 mm), the lambda-step policy 0.3 up to 1.5 (-5.5 mm), and 2, 4, 6 mm obstacles,
+    seeds 0 and 1 (best -0.8/+1.3, -3.1/-1.9, -3.1/-4.4 mm).
 
     Why (measured with ``docs/diagnostics/obstacle_response.py``, no simulator): one refit with
     a negative displaced 8 mm *down* around mid-path should lift the plan, one displaced *up*
