@@ -31,28 +31,28 @@ from pndmp_sim_bridge import demos
 from pndmp_sim_bridge._frame import TaskFrame
 from pndmp_sim_bridge._scene import SceneConfig
 
-EXTRA = {}
-DIMS = [0, 1, 2]     # task-frame dimensions modelled (--height-only: [2])
-N_DEMOS = [6]        # reach demonstrations (--demos)
 
+def _setup(args, seed, cfg):
+    """The demo's model, its task (in the transfer frame) and its plan.
 
-def _setup(n_components, reg, seed, cfg):
-    """The demo's model, its task (in the transfer frame) and its plan."""
-    demo = demos._reach_demonstrations(N_DEMOS[0], seed, cfg)
-    fdemos = [(t, TaskFrame(p[0], p[-1]).to_task(p)[:, DIMS]) for t, p in demo]
-    base = PNDMP(n_components, negative_weight=0.6, amplitude_scaling=True,
-                 covariance_cap=None, settle=False, reg=reg, random_state=seed,
-                 **EXTRA).fit(fdemos)
+    ``args``: the parsed command line (components, reg, demos, height_only, extra).
+    """
+    dims = [2] if args.height_only else [0, 1, 2]      # task-frame dimensions modelled
+    demo = demos._reach_demonstrations(args.demos, seed, cfg)
+    fdemos = [(t, TaskFrame(p[0], p[-1]).to_task(p)[:, dims]) for t, p in demo]
+    base = PNDMP(args.components, negative_weight=0.6, amplitude_scaling=True,
+                 covariance_cap=None, settle=False, reg=args.reg, random_state=seed,
+                 **ast.literal_eval(args.extra)).fit(fdemos)
     start = np.r_[cfg.cell_center(3), demos.OBSTACLE_REACH_HEIGHT]
     goal = np.r_[cfg.cell_center(5), demos.OBSTACLE_REACH_HEIGHT]
     frame = TaskFrame(start, goal)
-    s0, g0 = frame.to_task(start)[DIMS], frame.to_task(goal)[DIMS]
+    s0, g0 = frame.to_task(start)[dims], frame.to_task(goal)[dims]
     return base, s0, g0, base.generate(s0, g0)
 
 
-def _down(sign):
+def _vertical(sign, n_dims):
     """Unit vector along the height (the last modelled dimension), times ``sign``."""
-    v = np.zeros(len(DIMS))
+    v = np.zeros(n_dims)
     v[-1] = sign
     return v
 
@@ -65,22 +65,22 @@ def _refit(base, s0, g0, plan, negative):
     return 1e3 * (model.generate(s0, g0).position[mid, -1] - plan.position[mid, -1])
 
 
-def sweep(n_components, reg, cfg, displacements_mm=(2, 4, 8, 12, 16, 24, 32)):
+def sweep(args, cfg, displacements_mm=(2, 4, 8, 12, 16, 24, 32)):
     """Mid-path lift (mm) after one refit, per downward displacement of the negative (mm)."""
-    base, s0, g0, plan = _setup(n_components, reg, 0, cfg)
+    base, s0, g0, plan = _setup(args, 0, cfg)
     p = plan.position
     mid = len(p) // 2
     out = {}
     for d in displacements_mm:
-        contact = Contact(mid, p[mid], _down(-1.0), 1e-3 * d)
+        contact = Contact(mid, p[mid], _vertical(-1.0, p.shape[1]), 1e-3 * d)
         negative = informative_negative(p, [contact], push=1.0, window=30)
         out[d] = _refit(base, s0, g0, plan, negative)
     return out
 
 
-def response(n_components, reg, seed, cfg):
+def response(args, seed, cfg):
     """Mid-path height change (mm) after one refit, per negative direction."""
-    base, s0, g0, plan = _setup(n_components, reg, seed, cfg)
+    base, s0, g0, plan = _setup(args, seed, cfg)
     p = plan.position
     mid = len(p) // 2
     out = {}
@@ -88,7 +88,7 @@ def response(n_components, reg, seed, cfg):
         if direction is None:
             negative = p.copy()
         else:
-            contact = Contact(mid, p[mid], _down(direction), 0.016)
+            contact = Contact(mid, p[mid], _vertical(direction, p.shape[1]), 0.016)
             negative = informative_negative(p, [contact], push=0.5, window=30)
         out[name] = _refit(base, s0, g0, plan, negative)
     return out
@@ -106,19 +106,15 @@ def main(argv=None):
     parser.add_argument("--extra", default="{}",
                         help="more PNDMP keyword arguments, a Python dict literal")
     args = parser.parse_args(argv)
-    EXTRA.update(ast.literal_eval(args.extra))
-    if args.height_only:
-        DIMS[:] = [2]
-    N_DEMOS[0] = args.demos
     warnings.filterwarnings("ignore")
     cfg = SceneConfig()
     if args.sweep:
-        lift = sweep(args.components, args.reg, cfg)
+        lift = sweep(args, cfg)
         print(f"K = {args.components}, reg = {args.reg:g}, seed 0: negative displaced down by"
               " (mm) -> mid-path lift (mm)")
         print("  ".join(f"{d}: {v:+.2f}" for d, v in lift.items()))
         return
-    rows = [response(args.components, args.reg, seed, cfg) for seed in range(args.seeds)]
+    rows = [response(args, seed, cfg) for seed in range(args.seeds)]
     print(f"K = {args.components}, reg = {args.reg:g}: mid-path height change (mm)")
     print(f"{'seed':>4}  {'down':>6}  {'up':>6}  {'none':>6}")
     for seed, r in enumerate(rows):
