@@ -18,7 +18,8 @@ $(VENV)/.installed: setup.py
 	touch $@
 
 test: venv
-	$(PY) -m flake8 pndmp_core pndmp_ros pndmp_sim_bridge launch bench test
+	$(PY) -m flake8 pndmp_core pndmp_perception pndmp_sim_bridge pndmp_ros pndmp_experiments pndmp_cli \
+	    launch bench test
 	# the docstring checks of ament_pep257 (test/ros/test_pep257.py), also where ament is absent
 	$(PY) -m pydocstyle --convention=numpy --add-ignore=D100,D101,D102,D103,D104,D105,D106,D107 \
 	    pndmp_ros launch test/ros

@@ -48,7 +48,7 @@ setup(
     tests_require=["pytest"],  # colcon test runs pytest only when this is set
     entry_points={
         "console_scripts": [
-            "pndmp = pndmp_core.cli:main",
+            "pndmp = pndmp_cli:main",
             "trajectory_server = pndmp_ros.trajectory_server:main",
             "demo_collector = pndmp_ros.demo_collector:main",
             "sim_bridge = pndmp_ros.sim_bridge:main",

@@ -29,7 +29,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
-from pndmp_core.perception import BottleDetector  # noqa: E402
+from pndmp_perception import BottleDetector  # noqa: E402
 from pndmp_sim_bridge import GraspScene, OverheadCamera, play_path  # noqa: E402
 from pndmp_sim_bridge.experts import transfer_demonstrations  # noqa: E402
 

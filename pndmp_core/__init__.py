@@ -12,8 +12,7 @@ Public API::
     gmr_predict        Gaussian mixture regression
     LambdaPath         mixture parameters along the negative-weight grid
 """
-__version__ = "0.1.0"
-
+from ._version import __version__
 from .extrapolation import LambdaPath  # noqa: E402
 from .gmr import gmr_predict  # noqa: E402
 from .mixture import PNGaussianMixture  # noqa: E402

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validation import check_array, check_shape
+from .validation import check_array, check_shape
 
 __all__ = ["Demonstration", "as_demonstration", "demo_positions", "resample_path"]
 

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._validation import check_scalar
+from .validation import check_scalar
 
 __all__ = [
     "MixtureParams",

@@ -31,7 +31,7 @@ import numbers
 import numpy as np
 from scipy.linalg.lapack import dtrtri as _trtri
 
-from ._validation import check_array
+from .validation import check_array
 
 __all__ = ["GMRConditioner", "gmr_condition", "gmr_predict"]
 

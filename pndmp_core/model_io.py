@@ -21,18 +21,19 @@ temporary file in the same folder, flushed and fsynced, then renamed over the ta
 from __future__ import annotations
 
 import json
+import math
 import os
 import tempfile
 
 import numpy as np
 
-from . import __version__
+from ._version import __version__
 from .dmp import DMPSettings
 from .extrapolation import LambdaPath
 
 __all__ = ["FORMAT", "FORMAT_VERSION", "ModelFileError", "model_to_dict", "model_from_dict",
            "save_model", "load_model", "dumps_model", "loads_model",
-           "atomic_write_text"]
+           "atomic_write_text", "to_jsonable"]
 
 FORMAT = "pndmp-model"
 FORMAT_VERSION = (1, 0)
@@ -44,7 +45,7 @@ class ModelFileError(ValueError):
 
 def model_to_dict(model):
     """Serialise a fitted PNDMP to a JSON-able dict."""
-    from ._validation import check_is_fitted
+    from .validation import check_is_fitted
 
     check_is_fitted(model, "path_")
     return {
@@ -81,9 +82,9 @@ def model_from_dict(cls, d):
             "convert the model with a matching pndmp version."
         )
     try:
-        model = cls(**d["hyperparameters"])
         data = d["training_data"]
-        model._restore(
+        model = cls.from_state(
+            d["hyperparameters"],
             settings=DMPSettings.from_dict(d["dmp_settings"]),
             scaled_dims=d["scaled_dims"],
             n_dims=int(d["n_dims"]),
@@ -122,17 +123,43 @@ def atomic_write_text(path, text):
         os.close(dir_fd)
 
 
-def _json_default(value):
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    raise TypeError(f"cannot write {type(value).__name__} to a model file")
+def to_jsonable(obj):
+    """Convert numpy scalars and arrays, tuples and paths to JSON types, recursively.
+
+    Dict keys become strings; non-finite floats become ``None`` (JSON has no NaN). Floats keep
+    their exact value (Python's shortest round-trip repr when dumped).
+
+    Parameters
+    ----------
+    obj : any
+        Nested dicts, lists, tuples, numpy arrays and scalars, paths, plain values.
+
+    Returns
+    -------
+    object
+        The same structure made of dict, list, str, int, float, bool and None.
+    """
+    if isinstance(obj, dict):
+        return {str(k): to_jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [to_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return to_jsonable(obj.tolist())
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        f = float(obj)
+        return f if math.isfinite(f) else None
+    if isinstance(obj, os.PathLike):
+        return os.fspath(obj)
+    return obj
 
 
 def dumps_model(model):
     """The model file's text (JSON) for ``model``."""
-    return json.dumps(model_to_dict(model), default=_json_default)
+    return json.dumps(to_jsonable(model_to_dict(model)))
 
 
 def loads_model(cls, text):

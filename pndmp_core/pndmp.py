@@ -36,7 +36,7 @@ import numbers
 import numpy as np
 from scipy.interpolate import make_interp_spline
 
-from ._validation import (
+from .validation import (
     NotFittedError,
     check_array,
     check_is_fitted,
@@ -458,21 +458,60 @@ max_iter, init
 
         return load_model(cls, path)
 
-    def _restore(self, settings, scaled_dims, n_dims, duration, path, positive_samples,
-                 negative_samples, positive_paths):
-        """Set learned state (used by model_io)."""
-        self.settings_ = settings
-        self.scaled_dims_ = np.asarray(scaled_dims, dtype=bool)
-        self.n_dims_ = n_dims
-        self.duration_ = duration
-        self.path_ = path
-        self.positive_samples_ = positive_samples
-        self.negative_samples_ = negative_samples
-        self.positive_paths_ = positive_paths
-        self.fits_ = []
-        self.mixture_ = None
-        self._conditioners = {}
-        return self
+    @classmethod
+    def from_state(cls, hyperparameters, *, settings, scaled_dims, n_dims, duration, path,
+                   positive_samples, negative_samples, positive_paths):
+        """Build a fitted model from its learned state (what a model file stores).
+
+        Parameters
+        ----------
+        hyperparameters : dict
+            Constructor arguments (:meth:`get_params`).
+        settings : DMPSettings
+        scaled_dims : array-like of bool, shape (n_dims,)
+        n_dims : int
+        duration : float
+            Duration of the demonstrations, in seconds.
+        path : LambdaPath
+        positive_samples, negative_samples : list of ndarray of shape (n_points, 1 + n_dims)
+            Force samples ``[s, target]`` per demonstration.
+        positive_paths : list of ndarray of shape (n_points, n_dims)
+
+        Returns
+        -------
+        PNDMP
+        """
+        model = cls(**hyperparameters)
+        model.settings_ = settings
+        model.scaled_dims_ = np.asarray(scaled_dims, dtype=bool)
+        model.n_dims_ = int(n_dims)
+        model.duration_ = float(duration)
+        model.path_ = path
+        model.positive_samples_ = list(positive_samples)
+        model.negative_samples_ = list(negative_samples)
+        model.positive_paths_ = list(positive_paths)
+        model.fits_ = []
+        model.mixture_ = None
+        model._conditioners = {}
+        return model
+
+    def force_samples(self, demonstrations, *, dt=None):
+        """Force samples of demonstrations under this fitted model's DMP settings.
+
+        Parameters
+        ----------
+        demonstrations : sequence of demonstrations (any form :meth:`fit` takes)
+        dt : float or None
+            Sample period in seconds for demonstrations given as bare position arrays.
+
+        Returns
+        -------
+        list of ndarray of shape (n_points, 1 + n_dims)
+            ``[s, target]`` per demonstration, exactly as :meth:`fit` builds them.
+        """
+        check_is_fitted(self, "path_")
+        demos, _ = self._demonstrations(demonstrations, "demonstrations", dt, self.n_dims_)
+        return self._force_samples(demos)
 
     def __repr__(self):
         return f"PNDMP(n_components={self.n_components}, negative_weight={self.negative_weight})"

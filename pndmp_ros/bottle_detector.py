@@ -1,7 +1,7 @@
 """ROS 2 node ``bottle_detector``: camera image, depth and info in, ``bottle_pose`` out.
 
 A thin shell over :class:`pndmp_ros._logic.BottleDetectorCore` and
-:class:`pndmp_core.perception.BottleDetector`; the camera's pose in the world is the
+:class:`pndmp_perception.BottleDetector`; the camera's pose in the world is the
 parameter ``camera_pose`` (row-major 4 x 4).
 
 Run: ``ros2 run pndmp bottle_detector``.
@@ -22,7 +22,7 @@ class BottleDetectorNode(CoreNode):
     def __init__(self, **kwargs):
         super().__init__("bottle_detector", **kwargs)
         p = self.declare_node_parameters("bottle_detector")
-        from pndmp_core.perception import BottleDetector
+        from pndmp_perception import BottleDetector
 
         self.core = BottleDetectorCore(
             BottleDetector(), self.factory, publish=self.publish,

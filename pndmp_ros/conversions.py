@@ -392,8 +392,8 @@ def camera_info_to_intrinsics(msg):
 
 
 def camera_model_from_info(msg, world_from_camera):
-    """Make a :class:`pndmp_core.perception.CameraModel` from CameraInfo and the camera pose."""
-    from pndmp_core.perception import CameraModel
+    """Make a :class:`pndmp_perception.CameraModel` from CameraInfo and the camera pose."""
+    from pndmp_perception import CameraModel
 
     return CameraModel(world_from_camera=np.asarray(world_from_camera, dtype=float),
                        **camera_info_to_intrinsics(msg))

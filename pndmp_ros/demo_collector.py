@@ -1,7 +1,7 @@
 """ROS 2 node ``demo_collector``: demonstrations in, labels, negatives, ``retrain``.
 
 A thin shell over :class:`pndmp_ros._logic.DemoCollectorCore` and a
-:class:`pndmp_core.store.DemoStore` under ``data_dir``: every demonstration and label is
+:class:`pndmp_ros.store.DemoStore` under ``data_dir``: every demonstration and label is
 committed before its callback returns or its service answers. ``retrain`` runs on the
 core's worker thread while the other callbacks keep being served (the retrain service has its
 own callback group on a multi-threaded executor and only waits); the model is saved
@@ -15,7 +15,7 @@ from functools import partial
 
 from rclpy.executors import MultiThreadedExecutor
 
-from pndmp_core.store import DemoStore
+from pndmp_ros.store import DemoStore
 
 from ._logic import DemoCollectorCore
 from ._node import CoreNode, spin_node

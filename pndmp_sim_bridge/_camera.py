@@ -4,7 +4,7 @@ The camera looks straight down from ``SceneConfig.camera_position``; the image's
 +x (away from the robot). The pinhole model is derived from PyBullet's view and projection
 matrices. TinyRenderer puts pixel centres on integer coordinates counted from the *bottom* row
 and then flips the rows (sim-notes), so in the OpenCV convention of
-:class:`~pndmp_core.perception.CameraModel` the centred frustum has ``cx = width / 2`` and
+:class:`~pndmp_perception.CameraModel` the centred frustum has ``cx = width / 2`` and
 ``cy = height / 2 - 1``, not the textbook ``(width - 1) / 2, (height - 1) / 2``: measured here,
 the cap's pixel centroid sat at (+0.51, -0.51) px from the textbook projection over 20 poses
 (0.5-0.8 mm in back-projection); test/sim/test_camera.py holds the model to the renderer.
@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 
-from pndmp_core.perception import CameraModel
+from pndmp_perception import CameraModel
 
 __all__ = ["OverheadCamera"]
 

@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from pndmp_core._validation import check_random_state
+from pndmp_core.validation import check_random_state
 
 __all__ = ["SceneConfig", "GraspScene", "cell_center", "DOWN_EULER"]
 

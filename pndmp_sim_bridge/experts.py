@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pndmp_core._validation import check_random_state
+from pndmp_core.validation import check_random_state
 
 from ._scene import SceneConfig
 

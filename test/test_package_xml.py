@@ -81,8 +81,8 @@ def test_console_scripts_point_at_the_node_mains():
         assert entries[node] == f"pndmp_ros.{node}:main"
         # the module exists (its import needs rclpy, so check the file, not the import)
         assert os.path.isfile(os.path.join(ROOT, "pndmp_ros", f"{node}.py"))
-    assert entries["pndmp"] == "pndmp_core.cli:main"
-    importlib.import_module("pndmp_core.cli").main  # noqa: B018
+    assert entries["pndmp"] == "pndmp_cli:main"
+    importlib.import_module("pndmp_cli").main  # noqa: B018
 
 
 def test_setup_cfg_puts_scripts_where_ros2_run_looks():

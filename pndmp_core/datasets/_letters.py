@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._validation import check_scalar
+from ..validation import check_scalar
 
 __all__ = ["LETTERS_DT", "LETTERS_ENV", "available_letters", "letters_dir", "load_letters"]
 

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import check_array, check_random_state, check_scalar
+from ..validation import check_array, check_random_state, check_scalar
 
 __all__ = ["NegativeSpec", "deform_segment", "make_letter_negatives"]
 

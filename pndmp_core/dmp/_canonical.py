@@ -10,7 +10,7 @@ import numbers
 
 import numpy as np
 
-from .._validation import check_scalar
+from ..validation import check_scalar
 
 __all__ = ["phase", "phase_to_time", "time_grid"]
 

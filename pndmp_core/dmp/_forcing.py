@@ -19,7 +19,7 @@ import logging
 import numpy as np
 from scipy.signal import savgol_filter
 
-from .._validation import check_array, check_shape
+from ..validation import check_array, check_shape
 from ._canonical import phase
 from ._settings import DMPSettings
 

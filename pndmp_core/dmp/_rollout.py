@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from .._validation import check_array, check_scalar, check_shape
+from ..validation import check_array, check_scalar, check_shape
 from ._integrators import _check_method, _discretise_cached, integrate, propagate
 from ._settings import DMPSettings
 

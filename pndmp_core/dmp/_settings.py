@@ -5,7 +5,7 @@ import dataclasses
 import math
 import numbers
 
-from .._validation import check_option, check_scalar
+from ..validation import check_option, check_scalar
 
 __all__ = ["DMPSettings", "DIFFERENTIATORS"]
 

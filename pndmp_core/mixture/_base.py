@@ -26,7 +26,7 @@ import warnings
 
 import numpy as np
 
-from .._validation import check_array, check_is_fitted, check_random_state, check_shape
+from ..validation import check_array, check_is_fitted, check_random_state, check_shape
 from ._gaussian import Standardizer, log_gaussian_density, precision_cholesky
 from ._pnkmeans import _check_negatives
 

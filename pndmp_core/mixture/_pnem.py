@@ -17,7 +17,7 @@ import numbers
 
 import numpy as np
 
-from .._validation import check_option, check_scalar
+from ..validation import check_option, check_scalar
 from ._base import MIN_STEP, _BaseMixture, _blend, _evaluate, check_given_parameters
 from ._gaussian import precision_cholesky
 from ._match import match_components

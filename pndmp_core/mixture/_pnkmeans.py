@@ -14,8 +14,8 @@ import numbers
 
 import numpy as np
 
-from .._validation import (check_array, check_is_fitted, check_random_state, check_scalar,
-                           check_shape)
+from ..validation import (check_array, check_is_fitted, check_random_state, check_scalar,
+                          check_shape)
 from ._mstep import POSITIVE_MASS_THRESHOLD, estimate_signed_parameters
 
 __all__ = ["PNKMeans", "initial_mixture", "kmeans_plusplus", "pn_kmeans"]

@@ -10,7 +10,7 @@ from .bottle_detector import BottleDetectorCore
 from .demo_collector import DemoCollectorCore, Reply
 from .sim_bridge import SimBridgeNodeCore
 from .trajectory_server import PlanResult, TrajectoryServerCore
-from .validation import BadInput, check_path
+from ..validation import BadInput, check_path
 from .wiring import ENDPOINTS, Endpoint, Timer, TIMERS
 
 __all__ = [

@@ -35,7 +35,7 @@ def check_pose_matrix(values, name="camera_pose"):
 
 
 class BottleDetectorCore:
-    """Runs a :class:`pndmp_core.perception.BottleDetector` on paired camera frames.
+    """Runs a :class:`pndmp_perception.BottleDetector` on paired camera frames.
 
     Parameters
     ----------

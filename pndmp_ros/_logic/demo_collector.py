@@ -1,6 +1,6 @@
 """The demonstration collector's behaviour: store, label, mark rollouts, retrain.
 
-- Every demonstration, rollout and label goes into the :class:`pndmp_core.store.DemoStore`
+- Every demonstration, rollout and label goes into the :class:`pndmp_ros.store.DemoStore`
   (committed) before the callback returns or the service answers.
 - ``label_demonstration`` labels the most recent unlabelled operator demonstration.
 - ``mark_negative`` labels the most recent rollout negative. When no unmarked rollout is
@@ -18,7 +18,6 @@
 from __future__ import annotations
 
 import concurrent.futures
-import json
 import logging
 import os
 import threading
@@ -28,12 +27,12 @@ from typing import Optional
 
 import numpy as np
 
-from pndmp_core.dagger import Contact, informative_negative
-from pndmp_core.model_io import atomic_write_text
+from pndmp_core.model_io import atomic_write_text, dumps_model
 from pndmp_core.pndmp import PNDMP
 
 from .. import conversions as cv
-from .validation import BadInput, check_path
+from ..validation import BadInput, check_path
+from .negatives import StampCache, contacts_with_index, negative_of
 
 __all__ = ["DemoCollectorCore", "Reply"]
 
@@ -99,8 +98,8 @@ class DemoCollectorCore:
         self.model_listeners = []          # callables(text) told of every new model
         self._lock = threading.RLock()
         self._pending_mark = None          # deadline (clock seconds) of a mark in waiting
-        self._pending_contacts = {}        # stamp -> contacts that came before their rollout
-        self._plans = {}                   # stamp -> (times, positions) sent to execute
+        self._pending_contacts = StampCache()  # stamp -> contacts that came before their rollout
+        self._plans = StampCache()         # stamp -> (times, positions) sent to execute
         self._trained = None               # (model, positive ids, negative ids)
         self._train_lock = threading.Lock()
         self._worker = concurrent.futures.ThreadPoolExecutor(
@@ -163,9 +162,7 @@ class DemoCollectorCore:
             self.log.debug(f"execute path not remembered: {exc}")
             return
         with self._lock:
-            self._plans[round(path.stamp, 6)] = (times, positions)
-            while len(self._plans) > 64:
-                self._plans.pop(next(iter(self._plans)))
+            self._plans.put(path.stamp, (times, positions))
 
     def add_rollout(self, path, contacts=None):
         """Store an executed rollout; apply a waiting mark and waiting contacts."""
@@ -174,11 +171,10 @@ class DemoCollectorCore:
                                           max_poses=self.max_poses, name="rollout")
         except BadInput as exc:
             return self._refuse(f"rollout refused, nothing stored: {exc}")
-        key = round(path.stamp, 6)
         with self._lock:
-            plan = self._plans.get(key)
+            plan = self._plans.get(path.stamp)
             if contacts is None:
-                contacts = self._pending_contacts.pop(key, [])
+                contacts = self._pending_contacts.pop(path.stamp, [])
             marked = self._pending_mark is not None and self.clock() <= self._pending_mark
             self._pending_mark = None
             plan_times, plan_points = (None, None) if plan is None else plan
@@ -186,7 +182,8 @@ class DemoCollectorCore:
                 plan_points = None     # a plan without stamps cannot extend a timed rollout
             rollout_id = self.store.add(
                 positions, times, frame_id=self.frame_id, source="rollout", stamp=path.stamp,
-                label="negative" if marked else None, contacts=_with_index(contacts, positions),
+                label="negative" if marked else None,
+                contacts=contacts_with_index(contacts, positions),
                 plan=plan_points, plan_times=plan_times)
         if marked:
             reply = self._accept(f"rollout {rollout_id} stored and marked negative (the mark "
@@ -203,12 +200,10 @@ class DemoCollectorCore:
         with self._lock:
             row = self.store.find_by_stamp(stamp, tol=1e-6)
             if row is None:
-                self._pending_contacts[round(float(stamp), 6)] = contacts
-                while len(self._pending_contacts) > 64:
-                    self._pending_contacts.pop(next(iter(self._pending_contacts)))
+                self._pending_contacts.put(stamp, contacts)
                 return Reply(True, "contacts kept for their rollout")
             if contacts:
-                self.store.set_contacts(row.id, _with_index(contacts, row.points))
+                self.store.set_contacts(row.id, contacts_with_index(contacts, row.points))
         return Reply(True, f"{len(contacts)} contacts attached to rollout {row.id}", row.id)
 
     def mark_negative(self):
@@ -229,62 +224,10 @@ class DemoCollectorCore:
 
     # ------------------------------------------------------------------ training
     def negative_of(self, demo):
-        """Return the negative demonstration a stored one stands for (spec 7).
-
-        An operator's negative is used as it is (an array (n, D) or ``(times, positions)``).
-        A rollout becomes a mapping ``{"times", "positions", "start", "goal"}`` with its
-        planned start and goal (its forces are extracted with them, spec 7): with contacts,
-        its informative negative; without, the path as executed, extended by its plan when
-        it was cut short.
-        """
-        if demo.source != "rollout":
-            return demo.as_training_demo()
-        executed = demo.points
-        use_plan = (demo.plan is not None and demo.plan_times is not None
-                    and len(demo.plan) > len(executed))
-        planned = demo.plan if use_plan else executed
-        times = demo.plan_times if use_plan else demo.times
-        reference = demo.plan if demo.plan is not None else executed
-        start, goal = reference[0].copy(), reference[-1].copy()     # the planned ones
-        if not demo.contacts:
-            negative = planned.copy()
-            negative[: len(executed)] = executed
-            return self._as_negative(times, negative, start, goal)
-        contacts = [Contact(index=int(c["index"]) if 0 <= c["index"] < len(executed)
-                            else _nearest(executed, c["point"]),
-                            point=np.asarray(c["point"], float),
-                            normal=np.asarray(c["normal"], float), depth=float(c["depth"]))
-                    for c in demo.contacts]
-        negative = informative_negative(planned, contacts, push=self.negative_push,
-                                        window=self.negative_window,
-                                        executed=executed if use_plan else None)
-        return self._as_negative(times, negative, start, goal)
-
-    def _as_negative(self, times, positions, start, goal):
-        if times is not None:
-            times, positions = self._cut_settling_tail(times, positions)
-        out = {"positions": positions, "start": start, "goal": goal}
-        if times is not None:
-            out["times"] = times
-        return out
-
-    def _cut_settling_tail(self, times, positions):
-        """Keep a negative up to the model's duration (x = 1): past it a plan only settles.
-
-        PNDMP plans continue past ``x = 1`` until they settle on the goal; that tail is
-        executed but is not part of the motion's shape, and a negative extracted over a longer
-        duration would put its forces at the wrong phases (``pndmp_core.dagger`` cuts at
-        ``Trajectory.end_index`` the same way). The plan's ``x = 1`` is the model's duration
-        when the trajectory server's ``duration`` parameter is 0 (its default).
-        """
+        """Return the negative demonstration a stored one stands for (:func:`negative_of`)."""
         trained = self._trained
-        if trained is None:
-            return (times, positions)
-        duration = float(trained[0].duration_)
-        keep = int(np.searchsorted(times, duration * (1 + 1e-9), side="right"))
-        if keep >= len(times) or keep < 2:
-            return (times, positions)
-        return (times[:keep], positions[:keep])
+        return negative_of(demo, push=self.negative_push, window=self.negative_window,
+                           duration=None if trained is None else float(trained[0].duration_))
 
     def training_set(self):
         """``(positives, negatives, positive_ids, negative_ids)`` from the store."""
@@ -331,7 +274,7 @@ class DemoCollectorCore:
                         f"({len(negatives)} negatives); label one with "
                         f"label_demonstration first")
                 model, how = self._fit(positives, negatives, pos_ids, neg_ids)
-                text = json.dumps(model.to_dict())
+                text = dumps_model(model)
                 folder = os.path.dirname(os.path.abspath(self.model_path))
                 os.makedirs(folder, exist_ok=True)
                 atomic_write_text(self.model_path, text)
@@ -431,23 +374,3 @@ class DemoCollectorCore:
     def _refuse(self, message):
         self.log.warning(message)
         return Reply(False, message)
-
-
-def _nearest(path, point):
-    """Index of the sample of ``path`` (n, D) nearest to ``point`` (D,)."""
-    d = np.linalg.norm(np.asarray(path, float) - np.asarray(point, float)[None, :], axis=1)
-    return int(np.argmin(d))
-
-
-def _with_index(contacts, positions):
-    """Contacts as dicts with a valid waypoint index (the nearest sample when unknown)."""
-    out = []
-    for c in contacts or ():
-        get = c.get if isinstance(c, dict) else lambda k, c=c: getattr(c, k)
-        index = int(get("index")) if (not isinstance(c, dict) or "index" in c) else -1
-        if not 0 <= index < len(positions):
-            index = _nearest(positions, get("point"))
-        out.append({"index": index, "point": np.asarray(get("point"), float).tolist(),
-                    "normal": np.asarray(get("normal"), float).tolist(),
-                    "depth": float(get("depth"))})
-    return out

@@ -18,7 +18,7 @@ import logging
 import numpy as np
 
 from .. import conversions as cv
-from .validation import BadInput, check_path
+from ..validation import BadInput, check_path
 
 __all__ = ["SimBridgeNodeCore"]
 

@@ -20,7 +20,7 @@ import numpy as np
 from pndmp_core.pndmp import PNDMP
 
 from .. import conversions as cv
-from .validation import BadInput, check_frame, check_point
+from ..validation import BadInput, check_frame, check_point
 
 __all__ = ["TrajectoryServerCore", "PlanResult"]
 

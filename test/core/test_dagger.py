@@ -7,7 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pndmp_core.dagger import (CircleObstacleExecutor, Contact, DaggerResult, Executor,
+from pndmp_experiments.executors import CircleObstacleExecutor
+from pndmp_core.dagger import (Contact, DaggerResult, Executor,
                                Outcome, informative_negative, shape_rmse)
 
 
@@ -292,7 +293,7 @@ def test_dagger_shape_guard_ends_with_failed_shape():
 
 def test_dagger_runs_with_the_tlfsd_baseline():
     from pndmp_core.dagger import dagger
-    from pndmp_core.tlfsd import TLFSD
+    from pndmp_experiments.tlfsd import TLFSD
     model = _fitted(TLFSD)
     result = dagger(model, START, GOAL, CircleObstacleExecutor([5.0, 0.2], 1.0, margin=0.1),
                     max_iter=2)

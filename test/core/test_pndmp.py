@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
 from pndmp_core import PNDMP
-from pndmp_core._validation import NotFittedError
+from pndmp_core.validation import NotFittedError
 from pndmp_core.dmp import DMPSettings, phase, rollout, time_grid
 from pndmp_core.gmr import gmr_predict
 

@@ -13,7 +13,7 @@ from scipy.special import logsumexp
 from scipy.stats import multivariate_normal
 from sklearn.mixture import GaussianMixture
 
-from pndmp_core._validation import NotFittedError
+from pndmp_core.validation import NotFittedError
 from pndmp_core.mixture import (ConvergenceWarning, PNGaussianMixture,
                                 estimate_signed_parameters, match_components)
 

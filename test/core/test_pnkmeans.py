@@ -8,7 +8,7 @@ from threadpoolctl import threadpool_limits
 from numpy.testing import assert_allclose, assert_array_equal
 from sklearn.cluster import KMeans
 
-from pndmp_core._validation import NotFittedError
+from pndmp_core.validation import NotFittedError
 from pndmp_core.mixture import PNKMeans, initial_mixture, kmeans_plusplus, pn_kmeans
 
 

@@ -1,6 +1,6 @@
 """Tests of the TLFSD-vs-PNDMP baseline experiment at a tiny size."""
-from pndmp_core.experiments.baseline import run_baseline
-from pndmp_core.experiments.obstacle2d import CASES
+from pndmp_experiments.baseline import run_baseline
+from pndmp_experiments.obstacle2d import CASES
 
 
 def test_baseline_tiny_table(tmp_path, letters_folder):

@@ -1,7 +1,7 @@
 """Tests of the extrapolation sweep at a tiny size."""
 import numpy as np
 
-from pndmp_core.experiments.extrapolation import run_extrapolation
+from pndmp_experiments.extrapolation import run_extrapolation
 
 
 def test_extrapolation_tiny_sweep(tmp_path, letters_folder):

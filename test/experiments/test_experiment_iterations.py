@@ -1,5 +1,5 @@
 """Tests of the iterations experiment at a tiny size."""
-from pndmp_core.experiments.iterations import run_iterations
+from pndmp_experiments.iterations import run_iterations
 
 
 def test_iterations_tiny_run(tmp_path, letters_folder):

@@ -3,7 +3,7 @@ import json
 
 import numpy as np
 
-from pndmp_core.experiments.letters import letter_task, run_letters, trajectory_distances
+from pndmp_experiments.letters import letter_task, run_letters, trajectory_distances
 
 
 def test_letters_tiny_run_keys_and_values(tmp_path, letters_folder):

@@ -1,9 +1,9 @@
 """Tests of ``all`` (every experiment, tiny sizes) and of the report."""
 import json
 
-from pndmp_core.experiments import EXPERIMENTS, get_experiment
-from pndmp_core.experiments.obstacle2d import CASES
-from pndmp_core.experiments.report import format_table, run_all
+from pndmp_experiments import EXPERIMENTS, get_experiment
+from pndmp_experiments.obstacle2d import CASES
+from pndmp_experiments.report import format_table, run_all
 
 TINY = dict(
     letters=dict(letters=("E",), repeats=1, n_components=4),

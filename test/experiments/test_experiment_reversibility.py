@@ -1,8 +1,8 @@
 """Tests of the reversibility and continuity experiments at a tiny size."""
 import numpy as np
 
-from pndmp_core.experiments.continuity import run_continuity
-from pndmp_core.experiments.reversibility import affine_copies, run_reversibility
+from pndmp_experiments.continuity import run_continuity
+from pndmp_experiments.reversibility import affine_copies, run_reversibility
 
 
 def test_affine_copies_hit_their_starts_and_goals():

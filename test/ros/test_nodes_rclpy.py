@@ -21,7 +21,7 @@ from rclpy.qos import DurabilityPolicy, ReliabilityPolicy  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 from std_srvs.srv import SetBool, Trigger  # noqa: E402
 
-from pndmp_core.store import DemoStore  # noqa: E402
+from pndmp_ros.store import DemoStore  # noqa: E402
 from pndmp_ros import conversions as cv  # noqa: E402
 from pndmp_ros import qos  # noqa: E402
 from pndmp_ros._node import rclpy_factory  # noqa: E402

@@ -30,7 +30,7 @@ from nav_msgs.srv import GetPlan  # noqa: E402
 from std_msgs.msg import Bool, Empty, String  # noqa: E402
 from std_srvs.srv import SetBool, Trigger  # noqa: E402
 
-from pndmp_core.store import DemoStore  # noqa: E402
+from pndmp_ros.store import DemoStore  # noqa: E402
 from pndmp_ros import conversions as cv  # noqa: E402
 from pndmp_ros import qos  # noqa: E402
 from pndmp_ros._node import rclpy_factory  # noqa: E402

@@ -9,7 +9,7 @@ from ros_helpers import GOAL, START, demo, path_msg
 
 from pndmp_core.dagger import Contact, informative_negative
 from pndmp_core.pndmp import PNDMP
-from pndmp_core.store import DemoStore
+from pndmp_ros.store import DemoStore
 from pndmp_ros import conversions as cv
 from pndmp_ros._logic import DemoCollectorCore
 

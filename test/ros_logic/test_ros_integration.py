@@ -56,8 +56,8 @@ import pytest
 from ros_helpers import Bus, make_typestore, path_msg, plan_request
 
 from pndmp_core.dagger import Contact, informative_negative
-from pndmp_core.perception import BottleDetector
-from pndmp_core.store import DemoStore
+from pndmp_perception import BottleDetector
+from pndmp_ros.store import DemoStore
 from pndmp_ros import conversions as cv
 from pndmp_ros._logic import (
     BottleDetectorCore,

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from ros_helpers import cdr_round_trip, path_msg
 
-from pndmp_core.perception import BottleDetector
+from pndmp_perception import BottleDetector
 from pndmp_ros import conversions as cv
 from pndmp_ros._logic import BottleDetectorCore, SimBridgeNodeCore
 from pndmp_ros._logic.bottle_detector import check_pose_matrix

@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pndmp_core.perception import BottleDetector, CameraModel
+from pndmp_perception import BottleDetector, CameraModel
 from pndmp_sim_bridge import OverheadCamera
 
 

@@ -47,7 +47,7 @@ def test_grasp_demo_writes_its_outputs(grasp_result):
 
 
 def test_cli_refuses_to_overwrite(tmp_path, capsys):
-    from pndmp_core.cli import main
+    from pndmp_cli import main
     (tmp_path / "grasp.json").write_text("{}")
     assert main(["demo", "grasp", "--out", str(tmp_path)]) == 1
     assert "output exists" in capsys.readouterr().err

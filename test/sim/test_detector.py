@@ -7,7 +7,7 @@ import cv2
 import numpy as np
 import pytest
 
-from pndmp_core.perception import BottleDetector, CameraModel, draw_detection
+from pndmp_perception import BottleDetector, CameraModel, draw_detection
 from pndmp_sim_bridge import GraspScene, OverheadCamera
 
 N_POSES = 27          # >= 20, three per cell

@@ -1,0 +1,113 @@
+"""Run an end-to-end demonstration: letters, grasp (simulated Panda) or obstacle.
+
+  pndmp demo letters   learn a 2D letter with negatives (pndmp_experiments.letters_demo)
+  pndmp demo grasp     camera -> bottle detection -> PNDMP approach and transfer -> DAgger on
+                       the walls of the grid box -> physics replay (pndmp_sim_bridge.demos)
+  pndmp demo obstacle  DAgger around an unmodelled box obstacle on the Panda's reach
+
+Each writes its PNG figures and JSON results to --out and prints a summary table; the grasp and
+obstacle demos print one progress line per DAgger iteration on stderr.
+"""
+from __future__ import annotations
+
+import importlib
+import os
+import sys
+
+from pndmp_cli import CLIError
+
+DEMOS = ("letters", "grasp", "obstacle")
+_OUTPUTS = {"letters": ("letters_demo.json", "letters_demo.png"),
+            "grasp": ("grasp.json", "grasp_detection.png", "grasp_trajectories.png"),
+            "obstacle": ("obstacle.json", "obstacle_trajectories.png")}
+
+
+def add_arguments(parser):
+    parser.add_argument("name", choices=DEMOS, help="which demo")
+    parser.add_argument("--out", default=os.path.join("out", "demo"),
+                        help="output folder (default: out/demo)")
+    parser.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    parser.add_argument("--max-iter", type=int, default=6,
+                        help="maximum DAgger iterations per phase (grasp, obstacle; default 6)")
+    parser.add_argument("--gui", action="store_true", help="show the PyBullet GUI")
+    parser.add_argument("--force", action="store_true",
+                        help="overwrite the demo's existing output files")
+
+
+def _import(module, name):
+    try:
+        return getattr(importlib.import_module(module), name)
+    except ModuleNotFoundError as exc:
+        raise CLIError("missing dependency for this demo", exc.name) from None
+
+
+def _row(label, value):
+    print(f"{label:<34} {value}")
+
+
+def _phase_rows(name, phase):
+    if not phase:
+        return
+    clear = phase["iterations"][-1]["min_clearance"]
+    _row(f"{name}: status", f"{phase['status']} after {phase['n_iter']} iteration(s)")
+    _row(f"{name}: final min clearance (mm)", "n/a" if clear is None else f"{1e3 * clear:.2f}")
+
+
+def _summary(name, result, out):
+    print(f"== pndmp demo {name}")
+    if name == "grasp":
+        det = result["detection"]
+        _row("bottle found", det["found"])
+        if det["found"]:
+            _row("detection error (mm)", f"{1e3 * det['position_error']:.2f}")
+            _row("yaw (deg)", "unknown" if det["yaw"] is None else
+                 f"{det['yaw'] * 57.29577951308232:.1f}")
+            _row("detector time (ms)", f"{1e3 * det['time']:.2f}")
+        task = result["task"]
+        _row("transfer", f"cell {task['bottle_cell']} -> cell {task['target_cell']}")
+        _phase_rows("approach", result.get("approach"))
+        _phase_rows("transfer (PNDMP)", result.get("transfer"))
+        _phase_rows("transfer (lambda=0)", result.get("baseline_lambda0"))
+        phys = result.get("physics")
+        if phys:
+            _row("physics replay", "bottle placed" if phys["success"] else "failed")
+            _row("bottle final cell", phys["final_cell"])
+            _row("placement error (mm)", f"{1e3 * phys['placement_error']:.2f}")
+    elif name == "obstacle":
+        _phase_rows("reach (PNDMP)", result)
+        _phase_rows("reach (lambda=0)", result.get("baseline_lambda0"))
+    else:
+        for key, value in result.items():
+            if isinstance(value, (int, float, str, bool)):
+                _row(key, value)
+        print(f"{'negative weight':>16} {'dist. to negatives':>19} "
+              f"{'RMSE to nearest positive':>25} {'goal error':>11}")
+        for r in result["rows"]:
+            print(f"{r['negative_weight']:>16.2f} {r['distance_to_negatives']:>19.3f} "
+                  f"{r['rmse_to_nearest_positive']:>25.3f} {r['goal_error']:>11.4f}")
+    if "timings" in result:
+        _row("wall time (s)", f"{result['timings']['total']:.2f}")
+    print(f"results: {out}")
+
+
+def main(args) -> int:
+    out = args.out
+    existing = [f for f in _OUTPUTS[args.name] if os.path.exists(os.path.join(out, f))]
+    if existing and not args.force:
+        raise CLIError("output exists (use --force to overwrite)",
+                       os.path.join(out, existing[0]))
+    if args.max_iter < 1:
+        raise CLIError("--max-iter must be >= 1", args.max_iter)
+    os.makedirs(out, exist_ok=True)
+    if args.name == "letters":
+        result = _import("pndmp_experiments.letters_demo", "letters_demo")(out, seed=args.seed)
+    elif args.name == "grasp":
+        fn = _import("pndmp_sim_bridge.demos", "grasp_demo")
+        result = fn(out, seed=args.seed, max_iter=args.max_iter, gui=args.gui,
+                    progress_stream=sys.stderr)
+    else:
+        fn = _import("pndmp_sim_bridge.demos", "obstacle_demo")
+        result = fn(out, seed=args.seed, max_iter=args.max_iter, gui=args.gui,
+                    progress_stream=sys.stderr)
+    _summary(args.name, result, out)
+    return 0 if result.get("success", True) else 1

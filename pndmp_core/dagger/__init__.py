@@ -1,0 +1,38 @@
+"""DAgger with PNDMP: execute, collect an informative negative, refit (spec section 7).
+
+For a task (y0, g) in an environment with an obstacle the model does not know::
+
+    traj    <- model.generate(y0, g, lambda)
+    outcome <- executor.execute(traj)          # simulator: collision check; robot: operator
+    if outcome.success: stop
+    negative <- outcome.negative, or informative_negative(traj, outcome.contacts), or the path
+    model.partial_fit(negatives=[negative])     # warm-started refit
+
+Why an *informative* negative: a negative equal to the model's own output sits on the mixture
+mean, and the signed mean update ``sum_j eta_jk (v_j - mu_k)`` is then zero or nearly so; the
+loop repeats the same failure (spec 7, prototype: 0 of 8 cases cleared). A negative must say
+where the failure is, so the rollout is displaced *into* the obstacle along the contact normal,
+smoothly over a wide window around the contact, and PNEM pushes the model the other way.
+
+The :class:`Executor` protocol is what a simulator (``pndmp_sim_bridge.PandaExecutor``), a ROS
+operator, or the 2-D :class:`CircleObstacleExecutor` here implement.
+
+References
+----------
+Positive and negative demonstrations-based dynamic motion primitive, Int. J. Advanced Robotic
+Systems, 2023, doi:10.1177/17298806231152997.
+"""
+from ._loop import dagger, shape_rmse
+from ._negatives import informative_negative
+from ._types import Contact, DaggerResult, Executor, IterationRecord, Outcome
+
+__all__ = [
+    "Contact",
+    "Outcome",
+    "Executor",
+    "IterationRecord",
+    "DaggerResult",
+    "informative_negative",
+    "shape_rmse",
+    "dagger",
+]

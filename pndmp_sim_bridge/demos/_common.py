@@ -1,0 +1,87 @@
+"""Pieces shared by the simulated demos: the finishing executor, records, progress lines."""
+from __future__ import annotations
+
+import numpy as np
+
+from .._bridge import PandaExecutor
+from ..experts import _min_jerk
+
+
+SAFETY_MARGIN = 0.003     # m: required clearance of kinematic checks (physics tracks to ~1 mm)
+N_FINISH = 25             # samples of the straight finishing segment
+
+
+class _Plan:
+    """A trajectory-like object (``t``, ``position``)."""
+
+    def __init__(self, t, position):
+        self.t = np.asarray(t, float)
+        self.position = np.asarray(position, float)
+
+
+def _with_finish(t, positions, goal, n=N_FINISH, duration=0.5):
+    """Append a minimum-jerk straight segment from the last sample to ``goal``."""
+    u = _min_jerk(np.linspace(0.0, 1.0, n + 1)[1:])
+    seg = positions[-1] + (np.asarray(goal, float) - positions[-1]) * u[:, None]
+    dt = duration / n
+    return (np.concatenate([t, t[-1] + dt * np.arange(1, n + 1)]),
+            np.vstack([positions, seg]))
+
+
+class _FinishingExecutor(PandaExecutor):
+    """``PandaExecutor`` that plays the plan plus a finishing segment to the planned goal."""
+
+    def __init__(self, bridge, goal_world, **kw):
+        super().__init__(bridge, **kw)
+        self.goal_world = np.asarray(goal_world, float)
+
+    def execute(self, trajectory):
+        plan = np.asarray(trajectory.position, float)
+        n = plan.shape[0]
+        world = plan if self.frame is None else self.frame.to_world(plan)
+        t_all, w_all = _with_finish(np.asarray(trajectory.t, float), world, self.goal_world)
+        full = _Plan(t_all, w_all if self.frame is None else self.frame.to_task(w_all))
+        out = super().execute(full)
+        # Back to the plan's samples: contacts on the finish are the plan's last sample's.
+        for c in out.contacts:
+            c.index = min(c.index, n - 1)
+        out.info["finish_executed"] = out.executed_path.shape[0] > n
+        out.executed_path = out.executed_path[:n]
+        out.times = out.times[:n]
+        if out.negative is not None:
+            out.negative = out.negative[:n]
+        return out
+
+
+def _record(r, frame):
+    o = r.outcome
+    world = frame.to_world(np.asarray(r.trajectory.position))
+    first = None if r.first_contact is None else frame.to_world(r.first_contact).tolist()
+    return {"iteration": r.iteration, "success": r.success, "min_clearance": r.min_clearance,
+            "n_contacts": len(o.contacts), "max_deficit": o.info.get("max_depth", 0.0),
+            "first_contact": first,
+            "contact_links": sorted(set(o.info.get("contact_links", []))),
+            "contact_obstacles": sorted(set(o.info.get("contact_obstacles", []))),
+            "shape_rmse": r.shape_rmse, "wall_time": r.wall_time,
+            "negative_weight": r.negative_weight, "path": world}
+
+
+def _progress_printer(name, stream):
+    def cb(r):
+        if stream is None:
+            return
+        msg = (f"[{name}] iteration {r.iteration}: "
+               f"{'success' if r.success else 'collision'}  "
+               f"min clearance {1e3 * r.min_clearance:6.2f} mm  "
+               f"contacts {len(r.outcome.contacts):3d}  shape rmse {1e3 * r.shape_rmse:5.1f} mm"
+               f"  {r.wall_time:5.2f} s")
+        print(msg, file=stream, flush=True)
+    return cb
+
+
+def _run_phase(model, frame, start, goal, executor, max_iter, negative_weight, positives,
+               progress):
+    from pndmp_core.dagger import dagger
+    return dagger(model, frame.to_task(start), frame.to_task(goal), executor,
+                  max_iter=max_iter, negative_weight=negative_weight,
+                  positives_for_shape=positives, progress=progress)

@@ -1,0 +1,141 @@
+"""DAgger around an unmodelled box obstacle on the Panda's learned reach (spec 8, item 4)."""
+from __future__ import annotations
+
+import json
+import os
+import time
+
+import numpy as np
+
+from pndmp_core.model_io import to_jsonable
+from pndmp_core.validation import check_random_state
+
+from .._bridge import SimBridgeCore
+from .._frame import TaskFrame
+from .._scene import REST_POSE, GraspScene
+from ..experts import _min_jerk
+from ._common import SAFETY_MARGIN, _FinishingExecutor, _progress_printer, _record, _run_phase
+from ._plot import _plot_obstacle
+
+
+def reach_demonstrations(n_demos, seed, cfg):
+    """Free-space reaches from above the box's left column to its right one, with arcs."""
+    rng = check_random_state(seed)
+    demos = []
+    s = np.linspace(0.0, 1.0, 200)
+    for _ in range(n_demos):
+        row_a, row_b = rng.integers(3, size=2)
+        a = np.r_[cfg.cell_center(3 * row_a) + rng.uniform(-0.02, 0.02, 2), 0.0]
+        b = np.r_[cfg.cell_center(3 * row_b + 2) + rng.uniform(-0.02, 0.02, 2), 0.0]
+        a[2] = OBSTACLE_REACH_HEIGHT + rng.uniform(-0.01, 0.01)
+        b[2] = OBSTACLE_REACH_HEIGHT + rng.uniform(-0.01, 0.01)
+        u = _min_jerk(s)
+        bump = np.sin(np.pi * s) ** 2
+        path = a + (b - a) * u[:, None]
+        path[:, 2] += rng.uniform(0.01, 0.04) * bump
+        d = (b - a)[:2]
+        path[:, :2] += np.array([-d[1], d[0]]) / np.linalg.norm(d) * rng.uniform(
+            -0.02, 0.02) * bump[:, None]
+        demos.append((s * 3.0, path))
+    return demos
+
+
+OBSTACLE_REACH_HEIGHT = 0.24   # m, grasp target height of the reaches (fingertips at ~0.23)
+OBSTACLE_PENETRATION = 0.01  # m, how far the obstacle's top reaches into the plain plan
+
+
+def obstacle_demo(out_dir=None, seed=0, max_iter=6, *, gui=False, negative_weight=0.6,
+                  n_demos=6, obstacle_at=0.5, progress_stream=None):
+    """DAgger around an unmodelled box obstacle on the Panda's learned reach (spec 8, item 4).
+
+    The expert reaches run over the grid box from its left column to its right one, with
+    varied arcs. A box obstacle standing in the centre cell is placed under the middle of the
+    plain (lambda = 0) plan, its top ``OBSTACLE_PENETRATION`` above the closed fingertips'
+    path there; every colliding rollout becomes an informative negative and the model is
+    refitted until the reach is collision-free with the safety margin.
+
+    Parameters
+    ----------
+    out_dir : str or None
+        Write ``obstacle_trajectories.png`` and ``obstacle.json`` here.
+    seed : int, default=0
+        Seeds the demonstrations and the models.
+    max_iter : int, default=6
+        Maximum DAgger iterations.
+    gui : bool, default=False
+        Show the PyBullet GUI.
+    negative_weight : float, default=0.6
+        lambda of PNDMP.
+    n_demos : int, default=6
+        Expert reaches.
+    obstacle_at : float, default=0.5
+        Where along the plain plan (fraction of its samples) the obstacle stands.
+    progress_stream : file-like or None
+        Where the per-iteration progress lines go (None: nowhere).
+
+    Returns
+    -------
+    dict
+        ``success``, ``status``, ``iterations``, ``obstacle``, ``baseline_lambda0``,
+        ``timings``.
+    """
+    from pndmp_core.pndmp import PNDMP
+    from .._scene import SceneConfig
+    t_start = time.perf_counter()
+    cfg = SceneConfig()
+    timings = {}
+    demos = reach_demonstrations(n_demos, seed, cfg)
+    fdemos = [(t, TaskFrame(p[0], p[-1]).to_task(p)) for t, p in demos]
+    kw = dict(n_components=6, amplitude_scaling=True, covariance_cap=None, settle=False,
+              random_state=seed)
+    t0 = time.perf_counter()
+    model = PNDMP(negative_weight=negative_weight, **kw).fit(fdemos)
+    base = PNDMP(negative_weight=0.0, **kw).fit(fdemos)
+    timings["fit"] = time.perf_counter() - t0
+    start = np.r_[cfg.cell_center(3), OBSTACLE_REACH_HEIGHT]
+    goal = np.r_[cfg.cell_center(5), OBSTACLE_REACH_HEIGHT]
+    frame = TaskFrame(start, goal)
+    plain = frame.to_world(base.generate(frame.to_task(start), frame.to_task(goal)).position)
+    mid = plain[int(round(obstacle_at * (len(plain) - 1)))]
+    fingertip = 0.011                    # closed fingertips below the grasp target, m
+    top = mid[2] - fingertip + OBSTACLE_PENETRATION
+    half = (0.025, 0.025, top / 2)
+    center = (mid[0], mid[1], top / 2)
+    scene = GraspScene(seed, gui=gui, with_bottle=False, obstacles=[(half, center)])
+    try:
+        bridge = SimBridgeCore(scene)
+
+        def prep(br, plan):
+            scene.reset_robot(REST_POSE, 0.0)
+            br.move_to(plan[0])
+
+        ex = _FinishingExecutor(bridge, goal, prepare=prep, frame=frame, fingers=0.0,
+                                safety_margin=SAFETY_MARGIN)
+        t0 = time.perf_counter()
+        res = _run_phase(model, frame, start, goal, ex, max_iter, None, fdemos,
+                         _progress_printer("obstacle", progress_stream))
+
+        timings["dagger"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        res0 = _run_phase(base, frame, start, goal, ex, max_iter, 0.0, fdemos,
+                          _progress_printer("obstacle, lambda=0", progress_stream))
+        timings["baseline_lambda0"] = time.perf_counter() - t0
+    finally:
+        scene.close()
+    result = {"seed": seed, "success": res.success, "status": res.status, "n_iter": res.n_iter,
+              "negative_weight": negative_weight, "safety_margin": SAFETY_MARGIN,
+              "obstacle": {"half_extents": half, "center": center},
+              "start": start, "goal": goal,
+              "iterations": [_record(r, frame) for r in res.iterations],
+              "baseline_lambda0": {"status": res0.status, "success": res0.success,
+                                   "n_iter": res0.n_iter,
+                                   "iterations": [_record(r, frame) for r in res0.iterations]},
+              "demonstrations": [p for _, p in demos]}
+    timings["total"] = time.perf_counter() - t_start
+    result["timings"] = timings
+    if out_dir is not None:
+        os.makedirs(out_dir, exist_ok=True)
+        _plot_obstacle(result, cfg, os.path.join(out_dir, "obstacle_trajectories.png"))
+        with open(os.path.join(out_dir, "obstacle.json"), "w") as fh:
+            json.dump(to_jsonable(result), fh, indent=1)
+    return to_jsonable(result)
