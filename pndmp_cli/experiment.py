@@ -32,6 +32,9 @@ def add_arguments(parser, cli_name="experiment"):
                              "../shared/data/2Dletters beside the repository)")
     parser.add_argument("--jobs", type=int, default=1,
                         help="worker processes for letters and iterations (default: 1)")
+    parser.add_argument("--vary", choices=("negatives", "init"), default="negatives",
+                        help="letters: what changes between repeats, the negatives' draw or "
+                             "the mixture initialisation's seed (default: negatives)")
     parser.add_argument("--no-plot", action="store_true", help="numbers only, no figures")
     parser.add_argument("--force", action="store_true",
                         help="write into an existing non-empty output folder")
@@ -86,6 +89,8 @@ def main(args) -> int:
         kwargs["data_dir"] = args.data_dir
     if name in ("letters", "iterations", "all"):
         kwargs["n_jobs"] = args.jobs
+    if name == "letters":
+        kwargs["vary"] = args.vary
     if name == "all":
         command = f"pndmp experiment all --out {out} --seed {args.seed}"
         if args.repeats is not None:

@@ -138,7 +138,11 @@ def save_figure(fig, out_dir, filename):
 
 
 def paired_tests(before, after):
-    """Paired t-test and Wilcoxon signed-rank test of ``after - before`` (two-sided)."""
+    """Paired t-test and Wilcoxon signed-rank test of ``after - before``.
+
+    ``t_pvalue`` and ``wilcoxon_pvalue`` are two-sided; ``wilcoxon_greater_pvalue`` tests the
+    one-sided alternative that ``after`` is larger.
+    """
     from scipy import stats
 
     before = np.asarray(before, dtype=float)
@@ -147,13 +151,16 @@ def paired_tests(before, after):
     out = dict(mean_difference=float(diff.mean()) if diff.size else float("nan"),
                fraction_increased=float(np.mean(diff > 0)) if diff.size else float("nan"),
                t_statistic=float("nan"), t_pvalue=float("nan"),
-               wilcoxon_statistic=float("nan"), wilcoxon_pvalue=float("nan"))
+               wilcoxon_statistic=float("nan"), wilcoxon_pvalue=float("nan"),
+               wilcoxon_greater_pvalue=float("nan"))
     if diff.size >= 2 and np.any(diff != diff[0]):
         t = stats.ttest_rel(after, before)
         out.update(t_statistic=float(t.statistic), t_pvalue=float(t.pvalue))
     if diff.size >= 2 and np.any(diff != 0):
         w = stats.wilcoxon(after, before)
-        out.update(wilcoxon_statistic=float(w.statistic), wilcoxon_pvalue=float(w.pvalue))
+        g = stats.wilcoxon(after, before, alternative="greater")
+        out.update(wilcoxon_statistic=float(w.statistic), wilcoxon_pvalue=float(w.pvalue),
+                   wilcoxon_greater_pvalue=float(g.pvalue))
     return out
 
 

@@ -2,8 +2,12 @@
 import json
 
 import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from pndmp_experiments.letters import letter_task, run_letters, trajectory_distances
+from pndmp_experiments.letters import (letter_task, nearest_other_rmse, run_letters,
+                                       self_crossings, trajectory_distances)
 
 
 def test_letters_tiny_run_keys_and_values(tmp_path, letters_folder):
@@ -54,3 +58,58 @@ def test_letters_results_do_not_depend_on_jobs(tmp_path, letters_folder):
     a = run_letters(tmp_path / "a", n_jobs=1, **kw)
     b = run_letters(tmp_path / "b", n_jobs=2, **kw)
     assert a["per_letter"]["X"]["raw"] == b["per_letter"]["X"]["raw"]
+
+
+def _crossings_by_loops(path):
+    """Independent reference: a pairwise loop with the orientation test."""
+    def orient(p, q, r):
+        return np.sign((q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]))
+
+    n, count = len(path) - 1, 0
+    for i in range(n):
+        for j in range(i + 2, n):
+            a, b, c, d = path[i], path[i + 1], path[j], path[j + 1]
+            if orient(a, b, c) * orient(a, b, d) < 0 and orient(c, d, a) * orient(c, d, b) < 0:
+                count += 1
+    return count
+
+
+def test_self_crossings_closed_forms():
+    t = np.linspace(0.0, 2 * np.pi, 301)[:-1]
+    circle = np.column_stack([np.cos(t), np.sin(t)])
+    u = t + 0.5                        # passes the double point (0, 0) at u = pi and u = 2 pi
+    eight = np.column_stack([np.sin(u), np.sin(u) * np.cos(u)])     # lemniscate of Gerono
+    k = np.arange(6) * 2 % 5                            # pentagram: every second vertex
+    star = np.column_stack([np.cos(2 * np.pi * k / 5), np.sin(2 * np.pi * k / 5)])
+    assert self_crossings(circle) == 0
+    assert self_crossings(eight) == _crossings_by_loops(eight) == 1
+    assert self_crossings(star) == _crossings_by_loops(star) == 5
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2 ** 32 - 1), st.floats(1e-3, 1e3), st.floats(-np.pi, np.pi))
+def test_self_crossings_match_the_loop_reference_and_similarity_invariant(seed, scale, angle):
+    path = np.random.default_rng(seed).normal(size=(12, 2))
+    rot = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+    n = self_crossings(path)
+    assert n == _crossings_by_loops(path)
+    assert self_crossings(scale * path @ rot.T + [3.0, -2.0]) == n
+
+
+def test_letters_shape_criteria_and_repeats_vary_the_negatives(tmp_path, letters_folder):
+    result = run_letters(tmp_path, seed=0, repeats=3, letters=("E",), n_components=6,
+                         plot=False)
+    per = result["per_letter"]["E"]
+    shape = per["shape"]
+    task = letter_task("E", seed=0)
+    assert shape["positives_nearest_other_rmse"] == pytest.approx(nearest_other_rmse(task))
+    assert shape["positive_crossings"] == [self_crossings(p) for _, p in task["positives"]]
+    assert len(shape["crossings_chosen"]) == 3
+    ratio = np.mean(per["raw"]["chosen"]["pos_nearest"]) / shape["positives_nearest_other_rmse"]
+    assert shape["rmse_ratio_chosen"] == pytest.approx(ratio)
+    assert set(per["criteria"]) == {"moves_away", "shape_kept", "no_new_crossings"}
+    # each repeat has its own negatives: their distances differ between repeats
+    assert len(set(per["raw"]["lambda0"]["neg_segment"])) == 3
+    a = letter_task("E", seed=0, repeat=1)["negatives"][0][1]
+    b = letter_task("E", seed=0, repeat=2)["negatives"][0][1]
+    assert not np.allclose(a, b)
