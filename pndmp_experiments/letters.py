@@ -30,10 +30,10 @@ their nearest other positive, the recovered letter's RMSE to its nearest positiv
 of it, and self-crossings (:func:`self_crossings`) of the recovered letters against the
 most-crossing positive. ``criteria`` says per letter whether it moved away from the negatives'
 deformed segments (one-sided Wilcoxon p < 0.01), kept its shape (mean ratio <= 1.5) and grew
-no crossings (no repeat has more than the most-crossing positive). Patterns: the recovered letters at lambda are clustered across the
-repeats (average linkage on the pairwise RMSE, cut at ``pattern_tol`` times the letter's size)
-and each of the largest patterns gets a figure. The GMM marginals (s, f_d) of the first
-repeat are drawn at lambda = 0 and at lambda.
+no crossings (no repeat has more than the most-crossing positive). Patterns: the recovered
+letters at lambda are clustered across the repeats (average linkage on the pairwise RMSE, cut
+at ``pattern_tol`` times the letter's size) and each of the largest patterns gets a figure.
+The GMM marginals (s, f_d) of the first repeat are drawn at lambda = 0 and at lambda.
 """
 from __future__ import annotations
 
