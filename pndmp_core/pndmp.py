@@ -91,6 +91,8 @@ max_iter, init
         decisions"): ``covariance_cap=None`` (with the cap 0.25 the 2-D DAgger obstacle cases
         were solved in 0 of 48 runs, without it in 25; the simulated grasp likewise needs it
         off) and ``gradient_fallback=True`` (PNEM stalls far less often; see the mixture).
+        ``init`` defaults to "phase_bins" here: the lambda = 0 fit starts from K equal-count
+        phase bins of the positives' samples, so a plan does not depend on ``random_state``.
     n_path_steps : int, default=4
         Number of PNEM fits on the lambda path after lambda = 0 (grid
         ``linspace(0, lambda_top, n_path_steps + 1)``).
@@ -113,7 +115,7 @@ max_iter, init
         the trajectory is longer than ``duration`` by the settling time; False stops at
         ``x = 1`` exactly. See :func:`pndmp_core.dmp.rollout`.
     random_state : int, Generator or None, default=None
-        Seed of the k-means++ initialisation.
+        Seed of the k-means++ initialisation (``init="pnkmeans"`` or "kmeans" only).
 
     Attributes
     ----------
@@ -142,7 +144,7 @@ max_iter, init
                  damping=None, s_end=0.01, amplitude_scaling=False, scaling_threshold=None,
                  differentiator="savgol", force_target="applied", mass_floor=0.5,
                  covariance_cap=None, trust_region=3.0, negative_weighting="posterior",
-                 gradient_fallback=True, reg=1e-6, tol=1e-6, max_iter=200, init="pnkmeans",
+                 gradient_fallback=True, reg=1e-6, tol=1e-6, max_iter=200, init="phase_bins",
                  n_path_steps=4, path_tol=1e-8, path_top=None, max_negative_weight=2.0,
                  integrator="foh", settle=True, random_state=None):
         self.n_components = n_components

@@ -112,7 +112,7 @@ def run_iterations(out_dir, seed=0, repeats=50, *, letters=LETTERS, negative_wei
     started = time.perf_counter()
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    kw = dict(tol=tol, max_iter=max_iter, **(mixture_kwargs or {}))
+    kw = {"init": "pnkmeans", "tol": tol, "max_iter": max_iter, **(mixture_kwargs or {})}
     per_letter, rows = {}, []
     totals = {k: [] for k in ("em", "pnem", "km", "pnkm")}
     totals_flags = dict(stalled=0, pnem_max_iter=0, em_max_iter=0, cycles=0, runs=0)

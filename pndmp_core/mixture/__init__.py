@@ -11,6 +11,7 @@ from ._gaussian import (Standardizer, floor_eigenvalues, log_gaussian_density,
                         precision_cholesky)
 from ._match import match_components, symmetric_kl
 from ._mstep import estimate_signed_parameters
+from ._phase_bins import phase_bin_labels, phase_bin_mixture
 from ._pnem import PNGaussianMixture
 from ._pnkmeans import PNKMeans, initial_mixture, kmeans_plusplus, pn_kmeans
 
@@ -25,6 +26,8 @@ __all__ = [
     "kmeans_plusplus",
     "log_gaussian_density",
     "match_components",
+    "phase_bin_labels",
+    "phase_bin_mixture",
     "pn_kmeans",
     "precision_cholesky",
     "symmetric_kl",

@@ -23,6 +23,7 @@ from ._gaussian import precision_cholesky
 from ._match import match_components
 from ._mstep import (estimate_signed_parameters, gradient_mean_step,
                      project_into_trust_region)
+from ._phase_bins import phase_bin_mixture
 from ._pnkmeans import initial_mixture, pn_kmeans
 
 __all__ = ["PNGaussianMixture"]
@@ -32,7 +33,7 @@ MM_INNER_ITER = 5
 
 
 # ----------------------------------------------------------------------- the estimator
-_OPTIONS = dict(init=("pnkmeans", "kmeans", "given"),
+_OPTIONS = dict(init=("pnkmeans", "kmeans", "phase_bins", "given"),
                 negative_weighting=("posterior", "density"),
                 reg_mode=("clip", "add"))
 
@@ -87,11 +88,15 @@ class PNGaussianMixture(_BaseMixture):
     tol : float, default=1e-6
         Stop when the accepted improvement of L is below tol (absolute, L is per-sample).
     max_iter : int, default=100
-    init : {"pnkmeans", "kmeans", "given"}, default="pnkmeans"
+    init : {"pnkmeans", "kmeans", "phase_bins", "given"}, default="pnkmeans"
         PNKmeans on positives and negatives (lambda, rho as here), plain k-means on the
-        positives, or the given ``*_init`` parameters (any ``*_init`` implies "given").
+        positives, K equal-count bins of the positives along feature ``bin_feature``
+        (:func:`~pndmp_core.mixture.phase_bin_mixture`, deterministic), or the given
+        ``*_init`` parameters (any ``*_init`` implies "given").
+    bin_feature : int, default=0
+        Feature binned by ``init="phase_bins"`` (the phase of ``[s, f]`` samples).
     random_state : None, int or numpy Generator
-        Seed of the k-means++ draw.
+        Seed of the k-means++ draw (unused by "phase_bins" and "given").
     warm_start : bool, default=False
         Start the next ``fit`` from the current parameters.
     weights_init, means_init, covariances_init : array-like, optional
@@ -160,7 +165,7 @@ class PNGaussianMixture(_BaseMixture):
     def __init__(self, n_components=1, *, negative_weight=0.0, mass_floor=0.5,
                  covariance_cap=0.25, trust_region=3.0, negative_weighting="posterior",
                  gradient_fallback=False, reg=1e-6, reg_mode="clip", tol=1e-6, max_iter=100,
-                 init="pnkmeans",
+                 init="pnkmeans", bin_feature=0,
                  random_state=None, warm_start=False, weights_init=None, means_init=None,
                  covariances_init=None, trust_region_reference=None, standardize=True,
                  verbose=0):
@@ -176,6 +181,7 @@ class PNGaussianMixture(_BaseMixture):
         self.tol = tol
         self.max_iter = max_iter
         self.init = init
+        self.bin_feature = bin_feature
         self.random_state = random_state
         self.warm_start = warm_start
         self.weights_init = weights_init
@@ -201,6 +207,7 @@ class PNGaussianMixture(_BaseMixture):
         check_scalar(self.reg, "reg", low=0.0)
         check_scalar(self.tol, "tol", low=0.0)
         check_scalar(self.max_iter, "max_iter", kind=numbers.Integral, low=1)
+        check_scalar(self.bin_feature, "bin_feature", kind=numbers.Integral, low=0)
         for name, options in _OPTIONS.items():
             check_option(getattr(self, name), name, options)
         given = [n for n in ("weights_init", "means_init", "covariances_init")
@@ -230,6 +237,13 @@ class PNGaussianMixture(_BaseMixture):
                                              self.covariances_init, self.n_components,
                                              n_features, "")
             return std.params_to_standard(w, m, c), {}
+        if self.init == "phase_bins":
+            if self.bin_feature >= n_features:
+                raise ValueError(
+                    f"bin_feature must be < n_features ({n_features}), got {self.bin_feature}."
+                )
+            return phase_bin_mixture(U, self.n_components, feature=self.bin_feature,
+                                     reg=self.reg, reg_mode=self.reg_mode), {}
         lam = negative_weight if self.init == "pnkmeans" else 0.0
         res = pn_kmeans(U, V if lam > 0 else None, self.n_components, negative_weight=lam,
                         mass_floor=self.mass_floor, random_state=rng)
