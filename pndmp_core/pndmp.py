@@ -84,8 +84,8 @@ class PNDMP:
         DMP settings, see :class:`pndmp_core.dmp.DMPSettings` (damping None = 2 sqrt(K)).
     force_target : {"applied", "raw"}, default="applied"
         Regression target: the applied forcing term ``s f`` or ``f`` itself.
-    mass_floor, covariance_cap, trust_region, negative_weighting, gradient_fallback, reg, tol, \
-max_iter, init
+    mass_floor, covariance_cap, negative_covariance, trust_region, negative_weighting, \
+gradient_fallback, reg, tol, max_iter, init
         PNEM settings, see :class:`pndmp_core.mixture.PNGaussianMixture`. Two defaults differ
         from the mixture's (the spec's), chosen from measurements (README, "Design
         decisions"): ``covariance_cap=None`` (with the cap 0.25 the 2-D DAgger obstacle cases
@@ -143,7 +143,8 @@ max_iter, init
     def __init__(self, n_components=10, *, negative_weight=0.0, n_points=200, stiffness=100.0,
                  damping=None, s_end=0.01, amplitude_scaling=False, scaling_threshold=None,
                  differentiator="savgol", force_target="applied", mass_floor=0.5,
-                 covariance_cap=None, trust_region=3.0, negative_weighting="posterior",
+                 covariance_cap=None, negative_covariance="signed", trust_region=3.0,
+                 negative_weighting="posterior",
                  gradient_fallback=True, reg=1e-6, tol=1e-6, max_iter=200, init="phase_bins",
                  n_path_steps=4, path_tol=1e-8, path_top=None, max_negative_weight=2.0,
                  integrator="foh", settle=True, random_state=None):
@@ -159,6 +160,7 @@ max_iter, init
         self.force_target = force_target
         self.mass_floor = mass_floor
         self.covariance_cap = covariance_cap
+        self.negative_covariance = negative_covariance
         self.trust_region = trust_region
         self.negative_weighting = negative_weighting
         self.gradient_fallback = gradient_fallback
@@ -178,7 +180,8 @@ max_iter, init
     _PARAM_NAMES = (
         "n_components", "negative_weight", "n_points", "stiffness", "damping", "s_end",
         "amplitude_scaling", "scaling_threshold", "differentiator", "force_target",
-        "mass_floor", "covariance_cap", "trust_region", "negative_weighting",
+        "mass_floor", "covariance_cap", "negative_covariance", "trust_region",
+        "negative_weighting",
         "gradient_fallback", "reg", "tol",
         "max_iter", "init", "n_path_steps", "path_tol", "path_top", "max_negative_weight",
         "integrator", "settle", "random_state",
@@ -225,6 +228,7 @@ max_iter, init
 
     def _mixture_kwargs(self):
         return dict(mass_floor=self.mass_floor, covariance_cap=self.covariance_cap,
+                    negative_covariance=self.negative_covariance,
                     trust_region=self.trust_region, negative_weighting=self.negative_weighting,
                     gradient_fallback=self.gradient_fallback,
                     reg=self.reg, tol=self.tol, max_iter=self.max_iter, init=self.init,

@@ -10,7 +10,10 @@ mass ratio actually used). The signed M-step is then, with ``d_k = ubar_k - vbar
     mu_k  = (ubar_k - t_k vbar_k) / (1 - t_k)
     S_k   = (S_k^+ - t_k S_k^-) / (1 - t_k) - t_k / (1 - t_k)^2 d_k d_k^T
 
-(the signed scatter about mu_k). Safeguards, in this order:
+(the signed scatter about mu_k). With ``negative_covariance="positive_scatter"`` the
+covariance is instead the positives' scatter about the signed mean,
+``S_k = S_k^+ + (mu_k - ubar_k)(mu_k - ubar_k)^T`` (positive definite for every ``t_k``: the
+covariance cap is not needed and not applied). Safeguards, in this order:
 
 - mass floor: ``t_k <= 1 - rho``, i.e. ``lambda_k = min(lambda, (1 - rho) N_k^+ / N_k^-)``;
 - covariance cap: the largest ``t_k`` with ``S_k >= c S_k^+`` (PSD order). Multiplying by
@@ -162,7 +165,8 @@ def project_into_trust_region(means, scatter, reference, trust_region):
 
 def estimate_signed_parameters(U, resp_u, V, resp_v, negative_weight, *, mass_floor=0.5,
                                covariance_cap=0.25, reg=1e-6, reg_mode="clip",
-                               previous=None, reference=None, trust_region=None):
+                               previous=None, reference=None, trust_region=None,
+                               negative_covariance="signed"):
     """The safeguarded signed M-step (pure function; see the module docstring).
 
     Parameters
@@ -187,6 +191,11 @@ def estimate_signed_parameters(U, resp_u, V, resp_v, negative_weight, *, mass_fl
         Matched lambda = 0 components for the trust region.
     trust_region : float or None
         kappa; used only with ``reference``.
+    negative_covariance : {"signed", "positive_scatter"}, default="signed"
+        Covariance of a pushed component: the signed scatter ``S_k`` about ``mu_k`` (with the
+        covariance cap), or the positives' scatter about it,
+        ``S_k^+ + (mu_k - ubar_k)(mu_k - ubar_k)^T``, which is ``>= S_k^+`` whatever ``t_k``
+        (so the cap never binds and is skipped).
 
     Returns
     -------
@@ -211,7 +220,8 @@ def estimate_signed_parameters(U, resp_u, V, resp_v, negative_weight, *, mass_fl
         t = np.where(active, negative_weight * neg_mass / pos_mass, 0.0)
         t = np.minimum(t, 1.0 - mass_floor)
         d = ubar - vbar
-        if covariance_cap is not None:
+        signed = negative_covariance == "signed"
+        if covariance_cap is not None and signed:
             pushed = t > 0
             if np.any(pushed):
                 t_cap = largest_admissible_ratio(t[pushed], s_pos[pushed], s_neg[pushed],
@@ -220,13 +230,18 @@ def estimate_signed_parameters(U, resp_u, V, resp_v, negative_weight, *, mass_fl
                 t[pushed] = t_cap
         one_t = 1.0 - t
         means = (ubar - t[:, None] * vbar) / one_t[:, None]
-        scatter = ((s_pos - t[:, None, None] * s_neg) / one_t[:, None, None]
-                   - (t / one_t ** 2)[:, None, None] * d[:, :, None] * d[:, None, :])
+        if signed:
+            scatter = ((s_pos - t[:, None, None] * s_neg) / one_t[:, None, None]
+                       - (t / one_t ** 2)[:, None, None] * d[:, :, None] * d[:, None, :])
         with np.errstate(divide="ignore", invalid="ignore"):
             lam_k = np.where(neg_mass > 0, t * pos_mass / neg_mass, negative_weight)
         if reference is not None and trust_region is not None:
             means, scatter, trust_active = project_into_trust_region(means, scatter, reference,
                                                                      trust_region)
+        if not signed:
+            # the positives' scatter about the (projected) mean
+            off = means - ubar
+            scatter = s_pos + off[:, :, None] * off[:, None, :]
     mass = pos_mass * (1.0 - t)
     signed_scatter = scatter.copy()
     if reg_mode == "clip":

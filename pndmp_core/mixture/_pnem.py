@@ -34,6 +34,7 @@ MM_INNER_ITER = 5
 
 # ----------------------------------------------------------------------- the estimator
 _OPTIONS = dict(init=("pnkmeans", "kmeans", "phase_bins", "given"),
+                negative_covariance=("signed", "positive_scatter"),
                 negative_weighting=("posterior", "density"),
                 reg_mode=("clip", "add"))
 
@@ -56,6 +57,11 @@ class PNGaussianMixture(_BaseMixture):
         rho in (0, 1]: ``N_k >= rho N_k^+``.
     covariance_cap : float or None, default=0.25
         c in [0, 1): ``S_k >= c S_k^+``; None disables the cap (the prototype's behaviour).
+    negative_covariance : {"signed", "positive_scatter"}, default="signed"
+        Covariance of the signed M-step: the signed scatter about the signed mean (spec 4,
+        with ``covariance_cap``), or the positives' scatter about the signed mean,
+        ``S_k^+ + (mu_k - ubar_k)(mu_k - ubar_k)^T`` (never below ``S_k^+``; the cap is not
+        applied). Same result at lambda = 0.
     trust_region : float or None, default=3.0
         kappa > 0, in lambda = 0 standard deviations (Mahalanobis); None disables it. Only
         active when ``negative_weight > 0`` and negatives exist. Components are matched to
@@ -163,7 +169,8 @@ class PNGaussianMixture(_BaseMixture):
     """
 
     def __init__(self, n_components=1, *, negative_weight=0.0, mass_floor=0.5,
-                 covariance_cap=0.25, trust_region=3.0, negative_weighting="posterior",
+                 covariance_cap=0.25, negative_covariance="signed", trust_region=3.0,
+                 negative_weighting="posterior",
                  gradient_fallback=False, reg=1e-6, reg_mode="clip", tol=1e-6, max_iter=100,
                  init="pnkmeans", bin_feature=0,
                  random_state=None, warm_start=False, weights_init=None, means_init=None,
@@ -173,6 +180,7 @@ class PNGaussianMixture(_BaseMixture):
         self.negative_weight = negative_weight
         self.mass_floor = mass_floor
         self.covariance_cap = covariance_cap
+        self.negative_covariance = negative_covariance
         self.trust_region = trust_region
         self.negative_weighting = negative_weighting
         self.gradient_fallback = gradient_fallback
@@ -249,7 +257,8 @@ class PNGaussianMixture(_BaseMixture):
                         mass_floor=self.mass_floor, random_state=rng)
         params = initial_mixture(U, V, res["labels_pos"], res["labels_neg"], res["centres"],
                                  lam, self.mass_floor, self.reg,
-                                 covariance_cap=self.covariance_cap, reg_mode=self.reg_mode)
+                                 covariance_cap=self.covariance_cap, reg_mode=self.reg_mode,
+                                 negative_covariance=self.negative_covariance)
         return params, dict(n_iter=res["n_iter"], cycled=res["cycled"])
 
     def _prepare(self, U, V, negative_weight, params0, std):
@@ -279,7 +288,8 @@ class PNGaussianMixture(_BaseMixture):
         params, info = estimate_signed_parameters(
             U, resp_u, V, resp_v, negative_weight, mass_floor=self.mass_floor,
             covariance_cap=self.covariance_cap, reg=self.reg, reg_mode=self.reg_mode,
-            previous=previous, reference=context["reference"], trust_region=self.trust_region)
+            previous=previous, reference=context["reference"], trust_region=self.trust_region,
+            negative_covariance=self.negative_covariance)
         self.cap_engaged_ += int(info["cap_active"].sum())
         self.trust_engaged_ += int(info["trust_active"].sum())
         floor_bound = info["ratio"] >= (1.0 - self.mass_floor) * (1 - 1e-12)

@@ -220,7 +220,7 @@ def _check_negatives(X_neg, n_features):
 
 
 def initial_mixture(U, V, labels_u, labels_v, centres, negative_weight, mass_floor, reg, *,
-                    covariance_cap=None, reg_mode="clip"):
+                    covariance_cap=None, reg_mode="clip", negative_covariance="signed"):
     """GMM parameters from a (PN)Kmeans partition (spec 5).
 
     The signed M-step of PNEM with hard (one-hot) responsibilities: ``pi_k`` from the signed
@@ -244,6 +244,8 @@ def initial_mixture(U, V, labels_u, labels_v, centres, negative_weight, mass_flo
     negative_weight, mass_floor, reg : float
     covariance_cap : float or None, default=None
     reg_mode : {"clip", "add"}, default="clip"
+    negative_covariance : {"signed", "positive_scatter"}, default="signed"
+        See :func:`~pndmp_core.mixture.estimate_signed_parameters`.
 
     Returns
     -------
@@ -261,7 +263,8 @@ def initial_mixture(U, V, labels_u, labels_v, centres, negative_weight, mass_flo
     previous = (None, centres, np.repeat(overall[None], n_clusters, axis=0))
     (weights, means, covariances), info = estimate_signed_parameters(
         U, resp_u, V, resp_v, negative_weight if use_neg else 0.0, mass_floor=mass_floor,
-        covariance_cap=covariance_cap, reg=reg, reg_mode=reg_mode, previous=previous)
+        covariance_cap=covariance_cap, reg=reg, reg_mode=reg_mode, previous=previous,
+        negative_covariance=negative_covariance)
     empty = info["positive_mass"] < POSITIVE_MASS_THRESHOLD
     if np.any(empty):
         weights = np.where(empty, POSITIVE_MASS_THRESHOLD, weights)

@@ -70,15 +70,17 @@ def _log_p(X, w, mu, cov):
 
 
 # ----------------------------------------------------------------------- lambda = 0 == EM
+@pytest.mark.parametrize("negative_covariance", ["signed", "positive_scatter"])
 @pytest.mark.parametrize("reg_mode", ["add", "clip"])
 @pytest.mark.parametrize("k", [1, 2, 4, 6])
-def test_em_iterates_equal_sklearn_without_regularisation(k, reg_mode, mixture_factory,
-                                                          sampler):
+def test_em_iterates_equal_sklearn_without_regularisation(k, reg_mode, negative_covariance,
+                                                          mixture_factory, sampler):
     rng = np.random.default_rng(k)
     X = sampler(rng, *mixture_factory(rng, 4, 3), 400)
     params = _start(X, k, rng)
     for _ in range(6):
-        ours = _our_step(X, params, reg=0.0, reg_mode=reg_mode, standardize=False)
+        ours = _our_step(X, params, reg=0.0, reg_mode=reg_mode, standardize=False,
+                         negative_covariance=negative_covariance)
         _assert_params_close((ours.weights_, ours.means_, ours.covariances_),
                              _sklearn_step(X, params, 0.0))
         params = (ours.weights_, ours.means_, ours.covariances_)

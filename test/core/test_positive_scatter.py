@@ -101,3 +101,24 @@ def test_fit_is_monotone_and_the_option_is_validated():
     with pytest.raises(ValueError, match="negative_covariance must be one of 'signed', "
                                          "'positive_scatter', got 'other'."):
         PNGaussianMixture(2, negative_covariance="other").fit(U)
+
+
+def test_pndmp_passes_the_option_to_every_fit_on_the_path():
+    import warnings
+
+    from pndmp_core import PNDMP
+
+    x = np.linspace(0.0, 1.0, 60)
+    demos = [np.column_stack([np.sin(np.pi * x) * a + x, x ** 2]) for a in (0.9, 1.0, 1.1)]
+    negative = np.column_stack([np.sin(np.pi * x) * 1.3 + x, x ** 2])
+    plans = {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for variant in ("signed", "positive_scatter"):
+            model = PNDMP(3, negative_weight=0.5, n_path_steps=1, negative_covariance=variant,
+                          settle=False).fit(demos, [negative], dt=0.01)
+            assert [f.negative_covariance for f in model.fits_] == [variant] * 2
+            plans[variant] = [model.generate(demos[1][0], demos[1][-1], negative_weight=lam)
+                              .position for lam in (0.0, 0.5)]
+    assert_array_equal(plans["signed"][0], plans["positive_scatter"][0])    # lambda = 0
+    assert np.abs(plans["signed"][1] - plans["positive_scatter"][1]).max() > 1e-6
