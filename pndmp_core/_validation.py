@@ -18,6 +18,9 @@ __all__ = [
     "check_scalar",
     "check_option",
     "check_is_fitted",
+    "Interval",
+    "Options",
+    "validate_parameters",
 ]
 
 
@@ -124,3 +127,147 @@ def check_is_fitted(estimator, attribute):
             f"This {type(estimator).__name__} instance is not fitted yet; call 'fit' before "
             "using this method."
         )
+
+
+# ----------------------------------------------------------------------- constraint tables
+class Interval:
+    """Constraint: a number of type ``kind`` (bool excluded) in an interval, finite.
+
+    Parameters
+    ----------
+    kind : numbers.Integral or numbers.Real
+    low, high : float or None
+        Bounds; None means unbounded.
+    closed : {"both", "left", "right", "neither"}, default="both"
+        Which bounds belong to the interval.
+    """
+
+    def __init__(self, kind, low=None, high=None, *, closed="both"):
+        self.kind, self.low, self.high, self.closed = kind, low, high, closed
+
+    def type_ok(self, value):
+        return isinstance(value, self.kind) and not isinstance(value, (bool, np.bool_))
+
+    def accepts(self, value):
+        if not self.type_ok(value) or not np.isfinite(value):
+            return False
+        low_closed = self.closed in ("both", "left")
+        high_closed = self.closed in ("both", "right")
+        if self.low is not None and (value < self.low if low_closed else value <= self.low):
+            return False
+        if self.high is not None and (value > self.high if high_closed else value >= self.high):
+            return False
+        return True
+
+    def range_text(self):
+        lo = "-inf" if self.low is None else f"{self.low:g}"
+        hi = "inf" if self.high is None else f"{self.high:g}"
+        left = "[" if self.closed in ("both", "left") and self.low is not None else "("
+        right = "]" if self.closed in ("both", "right") and self.high is not None else ")"
+        return f"in {left}{lo}, {hi}{right}"
+
+    def describe(self):
+        return f"{_KIND_NAMES.get(self.kind, 'a number')} {self.range_text()}"
+
+
+class Options:
+    """Constraint: one of a fixed set of values (compared with ``==``)."""
+
+    def __init__(self, values):
+        self.values = tuple(values)
+
+    def type_ok(self, value):
+        return any(type(value) is type(v) for v in self.values)
+
+    def accepts(self, value):
+        return self.type_ok(value) and value in self.values
+
+    def range_text(self):
+        return "one of " + ", ".join(repr(v) for v in self.values)
+
+    describe = range_text
+
+
+class _Boolean:
+    def type_ok(self, value):
+        return isinstance(value, (bool, np.bool_))
+
+    accepts = type_ok
+
+    def describe(self):
+        return "a bool"
+
+    range_text = describe
+
+
+class _NoneValue:
+    def type_ok(self, value):
+        return value is None
+
+    accepts = type_ok
+
+    def describe(self):
+        return "None"
+
+    range_text = describe
+
+
+class _RandomState:
+    def type_ok(self, value):
+        return (isinstance(value, (numbers.Integral, np.random.Generator, np.random.RandomState))
+                and not isinstance(value, (bool, np.bool_)))
+
+    def accepts(self, value):
+        return self.type_ok(value) and not (isinstance(value, numbers.Integral) and value < 0)
+
+    def describe(self):
+        return "an int >= 0, a numpy Generator or RandomState"
+
+    range_text = describe
+
+
+_NAMED = {"boolean": _Boolean(), None: _NoneValue(), "random_state": _RandomState()}
+
+
+def _constraint(form):
+    if isinstance(form, (Interval, Options)):
+        return form
+    try:
+        return _NAMED[form]
+    except (KeyError, TypeError):
+        raise ValueError(f"unknown parameter constraint {form!r}.") from None
+
+
+def validate_parameters(params, constraints):
+    """Check every parameter against its constraints (a declarative table).
+
+    Parameters
+    ----------
+    params : dict
+        Parameter name -> value.
+    constraints : dict
+        Parameter name -> list of allowed forms: :class:`Interval`, :class:`Options`,
+        ``"boolean"``, ``"random_state"`` or ``None`` (the value None). A value is valid when
+        one form accepts it. Every name of ``params`` must have an entry.
+
+    Raises
+    ------
+    TypeError
+        When no form has the value's type, e.g. ``"n_points must be an integer in [3, inf),
+        got 2.5 (float)."``.
+    ValueError
+        When a form has its type but none accepts it, e.g. ``"negative_weight must be in
+        [0, 1), got 1.5."``.
+    """
+    for name, value in params.items():
+        if name not in constraints:
+            raise ValueError(f"{name} has no constraint in the parameter table.")
+        forms = [_constraint(f) for f in constraints[name]]
+        if any(f.accepts(value) for f in forms):
+            continue
+        if any(f.type_ok(value) for f in forms):
+            rule = " or ".join(f.range_text() if f.type_ok(value) else f.describe()
+                               for f in forms)
+            raise ValueError(f"{name} must be {rule}, got {value!r}.")
+        rule = " or ".join(f.describe() for f in forms)
+        raise TypeError(f"{name} must be {rule}, got {value!r} ({type(value).__name__}).")

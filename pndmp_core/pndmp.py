@@ -37,14 +37,16 @@ import numpy as np
 from scipy.interpolate import make_interp_spline
 
 from ._validation import (
+    Interval,
     NotFittedError,
+    Options,
     check_array,
     check_is_fitted,
-    check_option,
     check_scalar,
+    validate_parameters,
 )
-from .dmp import (DMPSettings, amplitude_factors, extract_forcing, phase, rollout,
-                  scaled_dimensions, time_grid)
+from .dmp import (DIFFERENTIATORS, DMPSettings, amplitude_factors, extract_forcing, phase,
+                  rollout, scaled_dimensions, time_grid)
 from .extrapolation import fit_lambda_path
 from .demonstration import Demonstration, as_demonstration
 from .gmr import gmr_condition
@@ -56,6 +58,9 @@ logger = logging.getLogger(__name__)
 
 _FORCE_TARGETS = ("applied", "raw")
 _INTEGRATORS = ("foh", "euler")
+_INITS = ("phase_bins", "pnkmeans", "kmeans")
+_NEGATIVE_COVARIANCES = ("signed", "positive_scatter")
+_NEGATIVE_WEIGHTINGS = ("posterior", "density")
 
 
 def _resample(times, positions, n_points):
@@ -177,15 +182,38 @@ gradient_fallback, reg, tol, max_iter, init
         self.random_state = random_state
 
     # ------------------------------------------------------------------ parameters
-    _PARAM_NAMES = (
-        "n_components", "negative_weight", "n_points", "stiffness", "damping", "s_end",
-        "amplitude_scaling", "scaling_threshold", "differentiator", "force_target",
-        "mass_floor", "covariance_cap", "negative_covariance", "trust_region",
-        "negative_weighting",
-        "gradient_fallback", "reg", "tol",
-        "max_iter", "init", "n_path_steps", "path_tol", "path_top", "max_negative_weight",
-        "integrator", "settle", "random_state",
-    )
+    #: allowed forms of every constructor parameter, checked by ``fit``
+    #: (see :func:`pndmp_core._validation.validate_parameters`)
+    _parameter_constraints = {
+        "n_components": [Interval(numbers.Integral, 1)],
+        "negative_weight": [Interval(numbers.Real, 0, 1, closed="left")],
+        "n_points": [Interval(numbers.Integral, 3)],
+        "stiffness": [Interval(numbers.Real, 0, None, closed="neither")],
+        "damping": [Interval(numbers.Real, 0, None, closed="neither"), None],
+        "s_end": [Interval(numbers.Real, 0, 1, closed="neither")],
+        "amplitude_scaling": ["boolean"],
+        "scaling_threshold": [Interval(numbers.Real, 0), None],
+        "differentiator": [Options(DIFFERENTIATORS)],
+        "force_target": [Options(_FORCE_TARGETS)],
+        "mass_floor": [Interval(numbers.Real, 0, 1, closed="right")],
+        "covariance_cap": [Interval(numbers.Real, 0, 1, closed="left"), None],
+        "negative_covariance": [Options(_NEGATIVE_COVARIANCES)],
+        "trust_region": [Interval(numbers.Real, 0, None, closed="neither"), None],
+        "negative_weighting": [Options(_NEGATIVE_WEIGHTINGS)],
+        "gradient_fallback": ["boolean"],
+        "reg": [Interval(numbers.Real, 0)],
+        "tol": [Interval(numbers.Real, 0)],
+        "max_iter": [Interval(numbers.Integral, 1)],
+        "init": [Options(_INITS)],
+        "n_path_steps": [Interval(numbers.Integral, 1)],
+        "path_tol": [Interval(numbers.Real, 0, None, closed="neither")],
+        "path_top": [Interval(numbers.Real, 0, 1, closed="left"), None],
+        "max_negative_weight": [Interval(numbers.Real, 0)],
+        "integrator": [Options(_INTEGRATORS)],
+        "settle": ["boolean", Interval(numbers.Real, 0, None, closed="neither")],
+        "random_state": [None, "random_state"],
+    }
+    _PARAM_NAMES = tuple(_parameter_constraints)
 
     def get_params(self):
         """Hyperparameters as a dict (``random_state`` only if it is None or an int)."""
@@ -195,28 +223,20 @@ gradient_fallback, reg, tol, max_iter, init
         return params
 
     def set_params(self, **params):
-        """Set hyperparameters by name; unknown names raise ValueError."""
+        """Set hyperparameters by name; unknown names raise ValueError (nothing is set)."""
+        unknown = [name for name in params if name not in self._PARAM_NAMES]
+        if unknown:
+            raise ValueError(
+                f"{unknown[0]!r} is not a parameter of PNDMP; valid parameters are "
+                f"{', '.join(self._PARAM_NAMES)}."
+            )
         for name, value in params.items():
-            if name not in self._PARAM_NAMES:
-                raise ValueError(
-                    f"{name!r} is not a parameter of PNDMP; valid parameters are "
-                    f"{', '.join(self._PARAM_NAMES)}."
-                )
             setattr(self, name, value)
         return self
 
     def _validate_params(self):
-        check_scalar(self.n_components, "n_components", kind=numbers.Integral, low=1)
-        check_scalar(self.negative_weight, "negative_weight", low=0.0, high=1.0,
-                     high_closed=False)
-        check_scalar(self.n_points, "n_points", kind=numbers.Integral, low=3)
-        check_option(self.force_target, "force_target", _FORCE_TARGETS)
-        check_option(self.integrator, "integrator", _INTEGRATORS)
-        check_scalar(self.n_path_steps, "n_path_steps", kind=numbers.Integral, low=1)
-        check_scalar(self.path_tol, "path_tol", low=0.0, low_closed=False)
-        check_scalar(self.path_top, "path_top", low=0.0, high=1.0, high_closed=False,
-                     allow_none=True)
-        check_scalar(self.max_negative_weight, "max_negative_weight", low=0.0)
+        validate_parameters({name: getattr(self, name) for name in self._PARAM_NAMES},
+                            self._parameter_constraints)
 
     def _settings(self):
         kwargs = dict(stiffness=self.stiffness, damping=self.damping, s_end=self.s_end,

@@ -16,7 +16,9 @@ instead refits once per displacement (2 to 32 mm down, seed 0) and prints the li
 gives: a well-behaved refit lifts more for a deeper negative. No simulator is needed. Usage::
 
     .venv/bin/python docs/diagnostics/obstacle_response.py [--components K] [--reg R]
-        [--sweep] [--height-only] [--demos N] [--extra "{'trust_region': None}"]
+        [--sweep] [--height-only] [--demos N] [--init phase_bins|pnkmeans|kmeans]
+        [--negative-covariance signed|positive_scatter] [--trust-region KAPPA|none]
+        [--extra "{'mass_floor': 0.5}"]
 """
 import argparse
 import ast
@@ -40,9 +42,12 @@ def _setup(args, seed, cfg):
     dims = [2] if args.height_only else [0, 1, 2]      # task-frame dimensions modelled
     demo = demos._reach_demonstrations(args.demos, seed, cfg)
     fdemos = [(t, TaskFrame(p[0], p[-1]).to_task(p)[:, dims]) for t, p in demo]
+    options = dict(init=args.init, negative_covariance=args.negative_covariance,
+                   trust_region=args.trust_region)
+    options.update(ast.literal_eval(args.extra))
     base = PNDMP(args.components, negative_weight=0.6, amplitude_scaling=True,
                  covariance_cap=None, settle=False, reg=args.reg, random_state=seed,
-                 **ast.literal_eval(args.extra)).fit(fdemos)
+                 **options).fit(fdemos)
     start = np.r_[cfg.cell_center(3), demos.OBSTACLE_REACH_HEIGHT]
     goal = np.r_[cfg.cell_center(5), demos.OBSTACLE_REACH_HEIGHT]
     frame = TaskFrame(start, goal)
@@ -63,6 +68,11 @@ def _refit(base, s0, g0, plan, negative):
                                   "start": s0, "goal": g0}])
     mid = len(plan.position) // 2
     return 1e3 * (model.generate(s0, g0).position[mid, -1] - plan.position[mid, -1])
+
+
+def _trust_region(text):
+    """``--trust-region`` value: a positive float, or "none" (no trust region)."""
+    return None if text.lower() == "none" else float(text)
 
 
 def sweep(args, cfg, displacements_mm=(2, 4, 8, 12, 16, 24, 32)):
@@ -94,6 +104,12 @@ def response(args, seed, cfg):
     return out
 
 
+def _label(args):
+    return (f"K = {args.components}, reg = {args.reg:g}, init = {args.init}, "
+            f"negative_covariance = {args.negative_covariance}, "
+            f"trust_region = {args.trust_region}")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--components", type=int, default=6)
@@ -103,6 +119,14 @@ def main(argv=None):
     parser.add_argument("--demos", type=int, default=6, help="number of demonstrations")
     parser.add_argument("--height-only", action="store_true",
                         help="model the height alone (a 1-D DMP of z)")
+    parser.add_argument("--init", default="phase_bins",
+                        choices=("phase_bins", "pnkmeans", "kmeans"),
+                        help="initialisation of the lambda = 0 fit (default: phase_bins)")
+    parser.add_argument("--negative-covariance", default="signed",
+                        choices=("signed", "positive_scatter"),
+                        help="covariance of the signed M-step (default: signed)")
+    parser.add_argument("--trust-region", type=_trust_region, default=3.0,
+                        help="kappa, or 'none' (default: 3)")
     parser.add_argument("--extra", default="{}",
                         help="more PNDMP keyword arguments, a Python dict literal")
     args = parser.parse_args(argv)
@@ -110,12 +134,12 @@ def main(argv=None):
     cfg = SceneConfig()
     if args.sweep:
         lift = sweep(args, cfg)
-        print(f"K = {args.components}, reg = {args.reg:g}, seed 0: negative displaced down by"
-              " (mm) -> mid-path lift (mm)")
-        print("  ".join(f"{d}: {v:+.2f}" for d, v in lift.items()))
+        print(f"{_label(args)}, seed 0: negative displaced down by (mm) -> mid-path lift (mm)"
+              " [efficiency = lift / displacement]")
+        print("  ".join(f"{d}: {v:+.2f} [{v / d:.2f}]" for d, v in lift.items()))
         return
     rows = [response(args, seed, cfg) for seed in range(args.seeds)]
-    print(f"K = {args.components}, reg = {args.reg:g}: mid-path height change (mm)")
+    print(f"{_label(args)}: mid-path height change (mm), negatives 8 mm down / up / the plan")
     print(f"{'seed':>4}  {'down':>6}  {'up':>6}  {'none':>6}")
     for seed, r in enumerate(rows):
         print(f"{seed:>4}  {r['down']:6.2f}  {r['up']:6.2f}  {r['none']:6.2f}")

@@ -51,12 +51,21 @@ def _weighted_log_prob(X, weights, means, prec_chol):
 
 
 def _normalise(weighted):
-    """Row-wise log-sum-exp: ``(log p(x_i), log responsibilities)``."""
+    """Row-wise log-sum-exp: ``(log p(x_i), log responsibilities)``.
+
+    A row that is all ``-inf`` (zero density under every component) gets ``log p = -inf``
+    and uniform responsibilities ``-log K`` instead of NaN.
+    """
     # (weighted is the (n, K) view of a (K, n) array: these reductions are contiguous)
     top = weighted.max(axis=1)
-    with np.errstate(under="ignore"):
-        log_prob_norm = top + np.log(np.exp(weighted - top[:, None]).sum(axis=1))
-    return log_prob_norm, weighted - log_prob_norm[:, None]
+    empty = np.isneginf(top)
+    shift = np.where(empty, 0.0, top)
+    with np.errstate(under="ignore", divide="ignore"):
+        log_prob_norm = shift + np.log(np.exp(weighted - shift[:, None]).sum(axis=1))
+    log_resp = weighted - np.where(empty, 0.0, log_prob_norm)[:, None]
+    if np.any(empty):
+        log_resp[empty] = -np.log(weighted.shape[1])
+    return log_prob_norm, log_resp
 
 
 def _e_step(X, weights, means, prec_chol):
