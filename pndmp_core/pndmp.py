@@ -37,14 +37,16 @@ import numpy as np
 from scipy.interpolate import make_interp_spline
 
 from .validation import (
+    Interval,
     NotFittedError,
+    Options,
     check_array,
     check_is_fitted,
-    check_option,
     check_scalar,
+    validate_parameters,
 )
-from .dmp import (DMPSettings, amplitude_factors, extract_forcing, phase, rollout,
-                  scaled_dimensions, time_grid)
+from .dmp import (DIFFERENTIATORS, DMPSettings, amplitude_factors, extract_forcing, phase,
+                  rollout, scaled_dimensions, time_grid)
 from .extrapolation import fit_lambda_path
 from .demonstration import Demonstration, as_demonstration
 from .gmr import gmr_condition
@@ -56,6 +58,9 @@ logger = logging.getLogger(__name__)
 
 _FORCE_TARGETS = ("applied", "raw")
 _INTEGRATORS = ("foh", "euler")
+_INITS = ("phase_bins", "pnkmeans", "kmeans")
+_NEGATIVE_COVARIANCES = ("signed", "positive_scatter")
+_NEGATIVE_WEIGHTINGS = ("posterior", "density")
 
 
 def _resample(times, positions, n_points):
@@ -84,13 +89,15 @@ class PNDMP:
         DMP settings, see :class:`pndmp_core.dmp.DMPSettings` (damping None = 2 sqrt(K)).
     force_target : {"applied", "raw"}, default="applied"
         Regression target: the applied forcing term ``s f`` or ``f`` itself.
-    mass_floor, covariance_cap, trust_region, negative_weighting, gradient_fallback, reg, tol, \
-max_iter, init
+    mass_floor, covariance_cap, negative_covariance, trust_region, negative_weighting, \
+gradient_fallback, reg, tol, max_iter, init
         PNEM settings, see :class:`pndmp_core.mixture.PNGaussianMixture`. Two defaults differ
         from the mixture's (the spec's), chosen from measurements (README, "Design
         decisions"): ``covariance_cap=None`` (with the cap 0.25 the 2-D DAgger obstacle cases
         were solved in 0 of 48 runs, without it in 25; the simulated grasp likewise needs it
         off) and ``gradient_fallback=True`` (PNEM stalls far less often; see the mixture).
+        ``init`` defaults to "phase_bins" here: the lambda = 0 fit starts from K equal-count
+        phase bins of the positives' samples, so a plan does not depend on ``random_state``.
     n_path_steps : int, default=4
         Number of PNEM fits on the lambda path after lambda = 0 (grid
         ``linspace(0, lambda_top, n_path_steps + 1)``).
@@ -113,7 +120,7 @@ max_iter, init
         the trajectory is longer than ``duration`` by the settling time; False stops at
         ``x = 1`` exactly. See :func:`pndmp_core.dmp.rollout`.
     random_state : int, Generator or None, default=None
-        Seed of the k-means++ initialisation.
+        Seed of the k-means++ initialisation (``init="pnkmeans"`` or "kmeans" only).
 
     Attributes
     ----------
@@ -141,8 +148,9 @@ max_iter, init
     def __init__(self, n_components=10, *, negative_weight=0.0, n_points=200, stiffness=100.0,
                  damping=None, s_end=0.01, amplitude_scaling=False, scaling_threshold=None,
                  differentiator="savgol", force_target="applied", mass_floor=0.5,
-                 covariance_cap=None, trust_region=3.0, negative_weighting="posterior",
-                 gradient_fallback=True, reg=1e-6, tol=1e-6, max_iter=200, init="pnkmeans",
+                 covariance_cap=None, negative_covariance="signed", trust_region=3.0,
+                 negative_weighting="posterior",
+                 gradient_fallback=True, reg=1e-6, tol=1e-6, max_iter=200, init="phase_bins",
                  n_path_steps=4, path_tol=1e-8, path_top=None, max_negative_weight=2.0,
                  integrator="foh", settle=True, random_state=None):
         self.n_components = n_components
@@ -157,6 +165,7 @@ max_iter, init
         self.force_target = force_target
         self.mass_floor = mass_floor
         self.covariance_cap = covariance_cap
+        self.negative_covariance = negative_covariance
         self.trust_region = trust_region
         self.negative_weighting = negative_weighting
         self.gradient_fallback = gradient_fallback
@@ -173,14 +182,38 @@ max_iter, init
         self.random_state = random_state
 
     # ------------------------------------------------------------------ parameters
-    _PARAM_NAMES = (
-        "n_components", "negative_weight", "n_points", "stiffness", "damping", "s_end",
-        "amplitude_scaling", "scaling_threshold", "differentiator", "force_target",
-        "mass_floor", "covariance_cap", "trust_region", "negative_weighting",
-        "gradient_fallback", "reg", "tol",
-        "max_iter", "init", "n_path_steps", "path_tol", "path_top", "max_negative_weight",
-        "integrator", "settle", "random_state",
-    )
+    #: allowed forms of every constructor parameter, checked by ``fit``
+    #: (see :func:`pndmp_core.validation.validate_parameters`)
+    _parameter_constraints = {
+        "n_components": [Interval(numbers.Integral, 1)],
+        "negative_weight": [Interval(numbers.Real, 0, 1, closed="left")],
+        "n_points": [Interval(numbers.Integral, 3)],
+        "stiffness": [Interval(numbers.Real, 0, None, closed="neither")],
+        "damping": [Interval(numbers.Real, 0, None, closed="neither"), None],
+        "s_end": [Interval(numbers.Real, 0, 1, closed="neither")],
+        "amplitude_scaling": ["boolean"],
+        "scaling_threshold": [Interval(numbers.Real, 0), None],
+        "differentiator": [Options(DIFFERENTIATORS)],
+        "force_target": [Options(_FORCE_TARGETS)],
+        "mass_floor": [Interval(numbers.Real, 0, 1, closed="right")],
+        "covariance_cap": [Interval(numbers.Real, 0, 1, closed="left"), None],
+        "negative_covariance": [Options(_NEGATIVE_COVARIANCES)],
+        "trust_region": [Interval(numbers.Real, 0, None, closed="neither"), None],
+        "negative_weighting": [Options(_NEGATIVE_WEIGHTINGS)],
+        "gradient_fallback": ["boolean"],
+        "reg": [Interval(numbers.Real, 0)],
+        "tol": [Interval(numbers.Real, 0)],
+        "max_iter": [Interval(numbers.Integral, 1)],
+        "init": [Options(_INITS)],
+        "n_path_steps": [Interval(numbers.Integral, 1)],
+        "path_tol": [Interval(numbers.Real, 0, None, closed="neither")],
+        "path_top": [Interval(numbers.Real, 0, 1, closed="left"), None],
+        "max_negative_weight": [Interval(numbers.Real, 0)],
+        "integrator": [Options(_INTEGRATORS)],
+        "settle": ["boolean", Interval(numbers.Real, 0, None, closed="neither")],
+        "random_state": [None, "random_state"],
+    }
+    _PARAM_NAMES = tuple(_parameter_constraints)
 
     def get_params(self):
         """Hyperparameters as a dict (``random_state`` only if it is None or an int)."""
@@ -190,28 +223,20 @@ max_iter, init
         return params
 
     def set_params(self, **params):
-        """Set hyperparameters by name; unknown names raise ValueError."""
+        """Set hyperparameters by name; unknown names raise ValueError (nothing is set)."""
+        unknown = [name for name in params if name not in self._PARAM_NAMES]
+        if unknown:
+            raise ValueError(
+                f"{unknown[0]!r} is not a parameter of PNDMP; valid parameters are "
+                f"{', '.join(self._PARAM_NAMES)}."
+            )
         for name, value in params.items():
-            if name not in self._PARAM_NAMES:
-                raise ValueError(
-                    f"{name!r} is not a parameter of PNDMP; valid parameters are "
-                    f"{', '.join(self._PARAM_NAMES)}."
-                )
             setattr(self, name, value)
         return self
 
     def _validate_params(self):
-        check_scalar(self.n_components, "n_components", kind=numbers.Integral, low=1)
-        check_scalar(self.negative_weight, "negative_weight", low=0.0, high=1.0,
-                     high_closed=False)
-        check_scalar(self.n_points, "n_points", kind=numbers.Integral, low=3)
-        check_option(self.force_target, "force_target", _FORCE_TARGETS)
-        check_option(self.integrator, "integrator", _INTEGRATORS)
-        check_scalar(self.n_path_steps, "n_path_steps", kind=numbers.Integral, low=1)
-        check_scalar(self.path_tol, "path_tol", low=0.0, low_closed=False)
-        check_scalar(self.path_top, "path_top", low=0.0, high=1.0, high_closed=False,
-                     allow_none=True)
-        check_scalar(self.max_negative_weight, "max_negative_weight", low=0.0)
+        validate_parameters({name: getattr(self, name) for name in self._PARAM_NAMES},
+                            self._parameter_constraints)
 
     def _settings(self):
         kwargs = dict(stiffness=self.stiffness, damping=self.damping, s_end=self.s_end,
@@ -223,6 +248,7 @@ max_iter, init
 
     def _mixture_kwargs(self):
         return dict(mass_floor=self.mass_floor, covariance_cap=self.covariance_cap,
+                    negative_covariance=self.negative_covariance,
                     trust_region=self.trust_region, negative_weighting=self.negative_weighting,
                     gradient_fallback=self.gradient_fallback,
                     reg=self.reg, tol=self.tol, max_iter=self.max_iter, init=self.init,
