@@ -31,7 +31,7 @@ class StampCache:
 
     @staticmethod
     def key(stamp):
-        """The cache key of a stamp in seconds."""
+        """Return the cache key of a stamp in seconds."""
         return round(float(stamp), 6)
 
     def put(self, stamp, value):
@@ -41,7 +41,7 @@ class StampCache:
             self._items.pop(next(iter(self._items)))
 
     def get(self, stamp, default=None):
-        """The value kept for ``stamp``, or ``default``."""
+        """Return the value kept for ``stamp``, or ``default``."""
         return self._items.get(self.key(stamp), default)
 
     def pop(self, stamp, default=None):
