@@ -40,6 +40,10 @@
     negative_window: 30
     # a mark_negative with no unmarked rollout waits this long for the next rollout [s]
     mark_timeout: 5.0
+    # demonstrations that move less (largest per-axis range) are refused [m]
+    min_extent: 0.001
+    # demonstrations that move less than this fraction of the stored positives' median start-goal distance are refused [fraction]
+    min_relative_extent: 0.05
 
 /**/sim_bridge:
   ros__parameters:

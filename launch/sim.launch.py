@@ -3,12 +3,15 @@
 The sim bridge runs with ``auto_mark_collisions`` true: a collided rollout is marked negative
 without a person. Arguments: ``namespace`` (default ``pndmp``), ``data_dir`` (default
 ``~/.ros/pndmp``), ``params_file`` (default the package's ``config/pndmp.yaml``),
-``retrain_on_negative`` (default false), ``camera_rate`` (Hz, default 2.0).
+``retrain_on_negative`` (default false), ``camera_rate`` (Hz, default 2.0), ``rviz`` (default
+false: start rviz2 in the namespace with the package's ``config/pndmp.rviz``; rviz2 is looked
+up only when true, so the launch works where it is not installed).
 
-    ros2 launch pndmp sim.launch.py
+    ros2 launch pndmp sim.launch.py rviz:=true
 """
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, IncludeLaunchDescription
+from launch.conditions import IfCondition
 from launch.launch_description_sources import PythonLaunchDescriptionSource
 from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
 from launch_ros.actions import Node
@@ -33,6 +36,8 @@ def generate_launch_description():
                               description="retrain after every new negative"),
         DeclareLaunchArgument("camera_rate", default_value="2.0",
                               description="camera frames per second"),
+        DeclareLaunchArgument("rviz", default_value="false",
+                              description="start rviz2 with config/pndmp.rviz"),
         IncludeLaunchDescription(
             PythonLaunchDescriptionSource(PathJoinSubstitution([share, "launch",
                                                                 "pndmp.launch.py"])),
@@ -51,4 +56,8 @@ def generate_launch_description():
         Node(package="pndmp", executable="bottle_detector", name="bottle_detector",
              namespace=namespace, output="screen", emulate_tty=True,
              parameters=[params_file]),
+        # the display topics in pndmp.rviz are relative: rviz2 in the namespace shows its robot
+        Node(package="rviz2", executable="rviz2", name="rviz2", namespace=namespace,
+             arguments=["-d", PathJoinSubstitution([share, "config", "pndmp.rviz"])],
+             output="screen", condition=IfCondition(LaunchConfiguration("rviz"))),
     ])

@@ -1,14 +1,17 @@
-"""What the four node modules share: the rclpy message factory and the endpoint wiring.
+"""What the four node modules share: the rclpy message factory, the endpoint wiring, ``main``.
 
 :class:`CoreNode` creates a node's publishers, subscriptions, services and timers from
 :mod:`pndmp_ros._logic.wiring` with the QoS of :mod:`pndmp_ros.qos`, one
 ``MutuallyExclusiveCallbackGroup`` per group named there, and routes every callback to the
 core object's handler inside a guard: a handler that raises is logged as an error and the
 node goes on (a service then answers ``success=False`` with the error, or an empty response).
+While ROS is shutting down, an error of a callback (a publish on the shut-down context) is
+dropped quietly. :func:`spin_node` is every node's ``main``.
 """
 from __future__ import annotations
 
 import importlib
+import signal
 import traceback
 
 import rclpy
@@ -21,7 +24,7 @@ from ._logic.wiring import ENDPOINTS, TIMERS
 from .parameters import declare_parameters
 from .qos import PROFILES
 
-__all__ = ["CoreNode", "rclpy_factory", "message_type"]
+__all__ = ["CoreNode", "RclpyMessageFactory", "rclpy_factory", "message_type", "spin_node"]
 
 
 def message_type(name):
@@ -40,9 +43,50 @@ def message_type(name):
     return getattr(cls, part) if part else cls
 
 
+class RclpyMessageFactory(MessageFactory):
+    """A :class:`MessageFactory` over the rclpy message classes, with a fast Path builder.
+
+    :meth:`build_path` default-constructs each ``PoseStamped`` (which builds its header and
+    pose) and assigns the fields of those children, instead of building six messages per pose
+    through :meth:`make`; both give equal messages (``test/ros/test_nodes_rclpy.py``).
+    """
+
+    def __init__(self):
+        super().__init__(message_type, sequences="array")
+
+    def build_path(self, frame_id, header_stamp, secs, nanosecs, positions, orientations):
+        """Build a ``nav_msgs/Path`` (see :meth:`MessageFactory.build_path`), fields assigned."""
+        pose_stamped = self.cls("geometry_msgs/msg/PoseStamped")
+        poses = []
+        append = poses.append
+        for s, ns, (x, y, z), (qx, qy, qz, qw) in zip(secs, nanosecs, positions, orientations):
+            ps = pose_stamped()
+            header = ps.header
+            header.frame_id = frame_id
+            stamp = header.stamp
+            stamp.sec = s
+            stamp.nanosec = ns
+            pose = ps.pose
+            p = pose.position
+            p.x = x
+            p.y = y
+            p.z = z
+            q = pose.orientation
+            q.x = qx
+            q.y = qy
+            q.z = qz
+            q.w = qw
+            append(ps)
+        path = self.cls("nav_msgs/msg/Path")()
+        path.header.frame_id = frame_id
+        path.header.stamp.sec, path.header.stamp.nanosec = header_stamp
+        path.poses = poses
+        return path
+
+
 def rclpy_factory():
-    """Make a :class:`MessageFactory` over the rclpy message classes."""
-    return MessageFactory(message_type, sequences="array")
+    """Make a :class:`MessageFactory` over the rclpy message classes (with the fast path)."""
+    return RclpyMessageFactory()
 
 
 class CoreNode(Node):
@@ -105,6 +149,8 @@ class CoreNode(Node):
             try:
                 handler(msg)
             except Exception as exc:  # noqa: BLE001 - a callback must never kill the node
+                if not self.context.ok():
+                    return      # ROS is shutting down under the callback
                 self.get_logger().error(f"{endpoint.name}: message dropped after an error: "
                                         f"{exc!r}\n{traceback.format_exc()}")
         return callback
@@ -117,6 +163,8 @@ class CoreNode(Node):
             try:
                 return handler(request, self.now_seconds()) if needs_now else handler(request)
             except Exception as exc:  # noqa: BLE001 - a service must always answer
+                if not self.context.ok():
+                    return response
                 self.get_logger().error(f"{endpoint.name}: request failed: {exc!r}\n"
                                         f"{traceback.format_exc()}")
                 if hasattr(response, "success"):
@@ -130,19 +178,36 @@ class CoreNode(Node):
             try:
                 handler(self.now_seconds())
             except Exception as exc:  # noqa: BLE001
+                if not self.context.ok():
+                    return
                 self.get_logger().error(f"timer {name}: {exc!r}\n{traceback.format_exc()}")
         return callback
 
 
 def spin_node(node_class, make_executor, args=None) -> int:
-    """Run a node as the Jazzy demos' ``main`` does (the body of every node's ``main``).
+    """Run a node as the Jazzy demos' ``main`` does, and shut down cleanly on any SIGINTs.
 
-    ``rclpy.init``, build the node and the executor (``make_executor()``, after ``init``: an
-    executor needs a valid context), spin until Ctrl-C or an external
-    shutdown (Jazzy's SIGINT handler shuts the context down itself, and ``spin`` then raises
-    ``ExternalShutdownException``), then shut the executor down, destroy the node and
-    ``rclpy.try_shutdown()``. Returns the exit code 0.
+    ``rclpy.init`` with rclpy's default signal handling (``SignalHandlerOptions.ALL`` for the
+    default context): its SIGINT and SIGTERM handlers shut the context down, which wakes the
+    executor, and ``spin`` then returns or raises ``ExternalShutdownException``. Before that,
+    Python's own SIGINT handler is set to ``SIG_IGN``: rclpy's handler chains to the handler it
+    found at ``init``, and with an ignored one a SIGINT only shuts ROS down and never raises
+    ``KeyboardInterrupt`` in the middle of a callback or of the clean-up. Ctrl-C on
+    ``ros2 launch`` reaches a node twice (the terminal's SIGINT to the process group, then
+    launch's), and the second one is then harmless too; SIGINT stays ignored until the process
+    exits (``ros2 launch`` and ``ros2 run`` suppress repeated SIGINTs the same way).
+
+    Builds the node and the executor (``make_executor()``, after ``init``: an executor needs a
+    valid context) and spins; then shuts the executor down, destroys the node (the nodes close
+    what they hold there: the collector its store) and calls ``rclpy.try_shutdown()``. A
+    signal that arrives while the node is being built ends the node cleanly as well.
+
+    Returns
+    -------
+    int
+        The exit code, 0.
     """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     rclpy.init(args=args)
     node = executor = None
     try:
@@ -152,6 +217,10 @@ def spin_node(node_class, make_executor, args=None) -> int:
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        if rclpy.ok():
+            raise       # a real error while starting: its traceback is wanted
+        # else: the context was shut down (a signal) under the node's set-up
     finally:
         if executor is not None:
             executor.shutdown()

@@ -4,9 +4,11 @@ Nothing here imports rclpy or a message package: messages are *read* through the
 names (so an rclpy message, a ``rosbags`` Jazzy dataclass or any object with the same fields
 works), and *built* through a :class:`MessageFactory` that looks classes up by their ROS type
 name (``"nav_msgs/msg/Path"``). The nodes make the factory from rclpy
-(:func:`pndmp_ros._ros.rclpy_factory`); tests make it from the ``rosbags`` typestore
+(:func:`pndmp_ros._node.rclpy_factory`); tests make it from the ``rosbags`` typestore
 (:meth:`MessageFactory.from_typestore`). Messages are always built with every field given,
-which both kinds of class accept.
+which both kinds of class accept. A Path is built through :meth:`MessageFactory.build_path`,
+which the rclpy factory overrides with a fast path (fields assigned on default-constructed
+messages); the stamps and values it gets are computed once, vectorised, for every pose.
 
 Conventions
 -----------
@@ -21,13 +23,16 @@ Conventions
 """
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
+
 import numpy as np
 
 __all__ = [
     "MessageFactory", "PathArrays", "CONTACT_DEPTH_PER_RADIAN", "MAX_CONTACT_DEPTH",
-    "stamp_to_seconds", "seconds_to_stamp", "make_header", "header_to_seconds",
+    "stamp_to_seconds", "seconds_to_stamp", "seconds_to_sec_nanosec", "make_header",
+    "header_to_seconds",
     "path_to_arrays", "arrays_to_path", "pose_stamped", "pose_stamped_to_arrays",
     "yaw_to_quaternion", "quaternion_to_yaw", "quaternion_from_x_axis",
     "image_to_array", "array_to_image", "camera_info_to_intrinsics", "camera_model_to_info",
@@ -114,6 +119,39 @@ class MessageFactory:
             raise ValueError(f"array field must have {size} values, got {a.shape[0]}.")
         return a
 
+    def build_path(self, frame_id, header_stamp, secs, nanosecs, positions, orientations):
+        """Build a ``nav_msgs/Path`` from per-pose values, one :meth:`make` per message.
+
+        Parameters
+        ----------
+        frame_id : str
+            Frame of the Path header and of every pose.
+        header_stamp : (int, int)
+            The Path header's ``(sec, nanosec)``.
+        secs, nanosecs : list of int of length n_poses
+            Each pose's stamp.
+        positions : list of n_poses [x, y, z]
+            Metres, Python floats.
+        orientations : iterable of n_poses [x, y, z, w]
+            Python floats.
+        """
+        make = self.make
+        poses = [make("geometry_msgs/msg/PoseStamped",
+                      header=make("std_msgs/msg/Header",
+                                  stamp=make("builtin_interfaces/msg/Time", sec=s, nanosec=ns),
+                                  frame_id=frame_id),
+                      pose=make("geometry_msgs/msg/Pose",
+                                position=make("geometry_msgs/msg/Point", x=p[0], y=p[1],
+                                              z=p[2]),
+                                orientation=make("geometry_msgs/msg/Quaternion", x=q[0],
+                                                 y=q[1], z=q[2], w=q[3])))
+                 for s, ns, p, q in zip(secs, nanosecs, positions, orientations)]
+        stamp = make("builtin_interfaces/msg/Time", sec=header_stamp[0],
+                     nanosec=header_stamp[1])
+        return make("nav_msgs/msg/Path",
+                    header=make("std_msgs/msg/Header", stamp=stamp, frame_id=frame_id),
+                    poses=poses)
+
 
 # --------------------------------------------------------------------------- time, header
 
@@ -132,6 +170,33 @@ def seconds_to_stamp(factory, t):
     if nanosec >= 1_000_000_000:
         sec, nanosec = sec + 1, nanosec - 1_000_000_000
     return factory.make("builtin_interfaces/msg/Time", sec=sec, nanosec=nanosec)
+
+
+def seconds_to_sec_nanosec(t):
+    """Float seconds (>= 0) -> ``(secs, nanosecs)``, lists of int, as :func:`seconds_to_stamp`.
+
+    Vectorised: element ``i`` equals ``seconds_to_stamp(factory, t[i])``'s fields.
+
+    Parameters
+    ----------
+    t : array-like of shape (n,)
+        Seconds.
+
+    Raises
+    ------
+    ValueError
+        When a time is negative, NaN or infinite (the first one is named).
+    """
+    t = np.asarray(t, dtype=float).reshape(-1)
+    bad = ~np.isfinite(t) | (t < 0)
+    if bad.any():
+        raise ValueError(f"stamp must be a finite time >= 0 s, got {float(t[bad][0])!r}.")
+    sec = np.floor(t)
+    nanosec = np.round((t - sec) * 1e9)     # round half to even, as Python's round
+    carry = nanosec >= 1e9
+    sec[carry] += 1
+    nanosec[carry] -= 1e9
+    return sec.astype(np.int64).tolist(), nanosec.astype(np.int64).tolist()
 
 
 def make_header(factory, stamp, frame_id):
@@ -318,12 +383,19 @@ def arrays_to_path(factory, times, positions, *, frame_id, stamp, orientations=N
         raise ValueError(f"positions must have shape ({n}, 3), got {positions.shape}.")
     if orientations is None:
         orientations = np.array([0.0, 0.0, 0.0, 1.0])
-    orientations = np.broadcast_to(np.asarray(orientations, dtype=float), (n, 4))
+    orientations = np.asarray(orientations, dtype=float)
+    if orientations.shape == (4,):
+        quaternions = itertools.repeat(orientations.tolist(), n)
+    elif orientations.shape == (n, 4):
+        quaternions = orientations.tolist()
+    else:
+        raise ValueError(f"orientations must have shape (4,) or ({n}, 4), got "
+                         f"{orientations.shape}.")
     base = stamp if pose_base is None else pose_base
-    poses = [pose_stamped(factory, positions[i], orientations[i], frame_id=frame_id,
-                          stamp=base + times[i]) for i in range(n)]
-    return factory.make("nav_msgs/msg/Path", header=make_header(factory, stamp, frame_id),
-                        poses=poses)
+    secs, nanosecs = seconds_to_sec_nanosec(base + times)
+    header_sec, header_nanosec = seconds_to_sec_nanosec([stamp])
+    return factory.build_path(str(frame_id), (header_sec[0], header_nanosec[0]), secs,
+                              nanosecs, positions.tolist(), quaternions)
 
 
 # --------------------------------------------------------------------------- images

@@ -5,7 +5,10 @@ A thin shell over :class:`pndmp_ros._logic.DemoCollectorCore` and a
 committed before its callback returns or its service answers. ``retrain`` runs on the
 core's worker thread while the other callbacks keep being served (the retrain service has its
 own callback group on a multi-threaded executor and only waits); the model is saved
-atomically and published on ``model`` (reliable + transient local).
+atomically and published on ``model`` (reliable + transient local). The stored demonstrations
+are published on ``demonstrations_markers`` (visualization_msgs/MarkerArray, transient local)
+at start and on every change. On the way out the retrain worker is stopped and the store is
+closed (its WAL checkpointed into ``pndmp.db``).
 
 Run: ``ros2 run pndmp demo_collector``.
 """
@@ -40,8 +43,10 @@ class DemoCollector(CoreNode):
                           "negative_weight": p["train_negative_weight"],
                           "random_state": p["random_seed"]},
             negative_push=p["negative_push"], negative_window=p["negative_window"],
-            mark_timeout=p["mark_timeout"], log=self.get_logger())
+            mark_timeout=p["mark_timeout"], min_extent=p["min_extent"],
+            min_relative_extent=p["min_relative_extent"], log=self.get_logger())
         self.wire("demo_collector", self.core, p)
+        self.core.publish_markers()       # what the store holds already, for a late RViz
         counts = self.store.counts()
         self.get_logger().info(
             f"ready: store {self.store.path} holds {counts['total']} demonstrations "
@@ -49,9 +54,10 @@ class DemoCollector(CoreNode):
             f"{model_path}")
 
     def destroy_node(self):
-        """Stop the retrain worker and close the store, then destroy the node."""
+        """Stop the retrain worker and close the store (WAL checkpoint), then destroy the node."""
         self.core.shutdown(wait=True)
         self.store.close()
+        self.get_logger().info(f"store {self.store.path} closed")
         return super().destroy_node()
 
 

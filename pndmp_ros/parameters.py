@@ -81,6 +81,12 @@ PARAMETERS = {
                                          "window around a contact", "samples", 1, 100000),
         ParamSpec("mark_timeout", 5.0, "a mark_negative with no unmarked rollout waits this "
                                        "long for the next rollout", "s", 0.0, 3600.0),
+        ParamSpec("min_extent", 0.001, "demonstrations that move less (largest per-axis "
+                                       "range) are refused", "m", 0.0, 10.0),
+        ParamSpec("min_relative_extent", 0.05, "demonstrations that move less than this "
+                                               "fraction of the stored positives' median "
+                                               "start-goal distance are refused",
+                  "fraction", 0.0, 1.0),
     ),
     "sim_bridge": (
         _FRAME,

@@ -11,7 +11,7 @@ from rclpy.qos import (
     qos_profile_sensor_data,
 )
 
-__all__ = ["PATH_QOS", "MODEL_QOS", "EVENT_QOS", "SENSOR_QOS", "PROFILES"]
+__all__ = ["PATH_QOS", "MODEL_QOS", "LATCHED_QOS", "EVENT_QOS", "SENSOR_QOS", "PROFILES"]
 
 #: Demonstrations, rollouts, plans sent to execute, contacts, the bottle pose: every message
 #: is data that must not be dropped, and a short queue absorbs a burst while a callback is
@@ -27,6 +27,13 @@ MODEL_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                        reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
+#: What RViz shows (``planned_path``, ``demonstrations_markers``): only the newest state
+#: matters, and an RViz started later must still see it, so the publisher keeps the last one
+#: for late joiners (reliable, transient local, keep last 1), as ``robot_description`` does.
+LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
 #: Operator events (mark_negative): reliable so that no mark is lost; volatile so that an old
 #: mark is never replayed to a collector that starts later. Compatible with the default QoS of
 #: ``ros2 topic pub``.
@@ -38,4 +45,5 @@ EVENT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
 #: counts; best effort with a small queue, as for every ROS sensor driver.
 SENSOR_QOS = qos_profile_sensor_data
 
-PROFILES = {"PATH": PATH_QOS, "MODEL": MODEL_QOS, "EVENT": EVENT_QOS, "SENSOR": SENSOR_QOS}
+PROFILES = {"PATH": PATH_QOS, "MODEL": MODEL_QOS, "LATCHED": LATCHED_QOS, "EVENT": EVENT_QOS,
+            "SENSOR": SENSOR_QOS}

@@ -4,8 +4,8 @@ A thin shell over :class:`pndmp_ros._logic.SimBridgeNodeCore` and
 :class:`pndmp_sim_bridge.SimBridgeCore`: ``execute`` paths are played back, the rollout is
 published on ``rollouts``, ``rollout_collided`` and ``rollout_contacts`` (and
 ``mark_negative`` on a collision when ``auto_mark_collisions`` is true); the camera and
-``/joint_states`` are published at ``camera_rate``. PyBullet is not thread-safe, so every
-callback is in one callback group.
+``joint_states`` (relative to the namespace: one per robot) are published at
+``camera_rate``. PyBullet is not thread-safe, so every callback is in one callback group.
 
 Run: ``ros2 run pndmp sim_bridge``.
 """

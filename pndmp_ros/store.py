@@ -215,6 +215,7 @@ class DemoStore:
         folder = os.path.dirname(os.path.abspath(self.path))
         os.makedirs(folder, exist_ok=True)
         self._lock = threading.RLock()
+        self._closed = False
         self._conn = sqlite3.connect(self.path, timeout=timeout, isolation_level=None,
                                      check_same_thread=False)
         mode = self._conn.execute("PRAGMA journal_mode=WAL").fetchone()[0]
@@ -271,9 +272,27 @@ class DemoStore:
         return DemoStore._Tx(self)
 
     def close(self):
-        """Close the connection (the data is already on disk)."""
+        """Checkpoint the WAL into the database file and close the connection.
+
+        The data is already on disk (every write was committed); the checkpoint
+        (``PRAGMA wal_checkpoint(TRUNCATE)``) moves it from ``pndmp.db-wal`` into ``pndmp.db``
+        and empties the WAL, so the folder can be copied as one file. Closing twice is a no-op.
+        """
         with self._lock:
-            self._conn.close()
+            if self._closed:
+                return
+            try:
+                self._conn.execute("PRAGMA wal_checkpoint(TRUNCATE)").fetchone()
+            except sqlite3.OperationalError as exc:     # another process holds the database
+                logger.warning("store %s: WAL checkpoint skipped: %s", self.path, exc)
+            finally:
+                self._conn.close()
+                self._closed = True
+
+    @property
+    def closed(self):
+        """Whether :meth:`close` has been called."""
+        return self._closed
 
     def __enter__(self):
         return self

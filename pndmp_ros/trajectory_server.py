@@ -2,8 +2,10 @@
 
 A thin shell over :class:`pndmp_ros._logic.TrajectoryServerCore`: it declares the parameters,
 loads ``model_path`` if present, subscribes ``model`` (std_msgs/String, JSON, reliable +
-transient local) and swaps the model atomically, and lets ``negative_weight`` change at run
-time (screened in the on-set callback, applied in the post-set callback).
+transient local) and swaps the model atomically, publishes every plan it serves on
+``planned_path`` (nav_msgs/Path, reliable + transient local, depth 1, for RViz), and lets
+``negative_weight`` change at run time (screened in the on-set callback, applied in the
+post-set callback).
 
 Run: ``ros2 run pndmp trajectory_server``.
 """
@@ -27,7 +29,8 @@ class TrajectoryServer(CoreNode):
         p = self.declare_node_parameters("trajectory_server")
         self.core = TrajectoryServerCore(
             self.factory, frame_id=p["frame_id"], negative_weight=p["negative_weight"],
-            duration=p["duration"], n_points=p["n_points"], log=self.get_logger())
+            duration=p["duration"], n_points=p["n_points"], log=self.get_logger(),
+            publish=self.publish)
         self.core.load_model_file(p["model_path"])
         self.wire("trajectory_server", self.core, p)
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -35,6 +38,11 @@ class TrajectoryServer(CoreNode):
         self.get_logger().info(
             f"ready: model {self.core.model_version or 'none yet'}, negative_weight "
             f"{self.core.negative_weight:g}")
+
+    def destroy_node(self):
+        """Stop the ``planned_path`` thread, then destroy the node."""
+        self.core.close()
+        return super().destroy_node()
 
     def _on_set_parameters(self, parameters):
         for parameter in parameters:

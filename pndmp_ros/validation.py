@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["BadInput", "check_path", "check_frame", "check_point"]
+__all__ = ["BadInput", "check_path", "check_frame", "check_point", "check_motion", "extent"]
 
 
 class BadInput(ValueError):
@@ -74,8 +74,53 @@ def check_path(path, *, expected_frame, max_poses, min_poses=2, name="path"):
     steps = np.diff(stamps)
     if np.all(steps == 0):
         return None, path.positions.copy()
+    if np.any(steps == 0):
+        first = int(np.flatnonzero(steps == 0)[0]) + 1
+        raise BadInput(f"{name} stamps must increase strictly, got a duplicate stamp "
+                       f"{stamps[first]:.9f} s at poses {first - 1} and {first}.")
     if np.any(steps <= 0):
         first = int(np.flatnonzero(steps <= 0)[0]) + 1
         raise BadInput(f"{name} stamps must increase strictly, got {stamps[first]:.9f} s at "
                        f"pose {first} after {stamps[first - 1]:.9f} s.")
     return stamps - stamps[0], path.positions.copy()
+
+
+def extent(positions):
+    """The largest per-axis range of ``positions`` (n_poses, n_dims), in their units."""
+    positions = np.asarray(positions, dtype=float)
+    return float(np.max(np.ptp(positions, axis=0))) if len(positions) else 0.0
+
+
+def check_motion(positions, *, min_extent, task_distance=None, min_relative_extent=0.0,
+                 name="demonstration"):
+    """Refuse a demonstration that does not move, or barely moves for the task.
+
+    Parameters
+    ----------
+    positions : array-like of shape (n_poses, 3)
+        Metres.
+    min_extent : float
+        Smallest :func:`extent` accepted, metres.
+    task_distance : float or None
+        The task's start-goal distance in metres (the collector gives the median of the
+        stored positives'); None skips the relative test.
+    min_relative_extent : float, default=0.0
+        Smallest extent accepted as a fraction of ``task_distance``.
+    name : str
+
+    Raises
+    ------
+    BadInput
+        ``"the demonstration does not move: extent 0.0 mm, at least 1 mm is needed"`` and the
+        relative form.
+    """
+    size = extent(positions)
+    if size < min_extent:
+        raise BadInput(f"the {name} does not move: extent {size * 1e3:.1f} mm, at least "
+                       f"{min_extent * 1e3:g} mm is needed")
+    if task_distance is not None and min_relative_extent > 0:
+        needed = min_relative_extent * float(task_distance)
+        if size < needed:
+            raise BadInput(f"the {name} barely moves: extent {size * 1e3:.1f} mm, at least "
+                           f"{min_relative_extent:.0%} of the stored positives' start-goal "
+                           f"distance ({task_distance * 1e3:.1f} mm) is needed")

@@ -10,6 +10,14 @@
   (:func:`pndmp_core.dagger.informative_negative`): the rollout, extended by its plan when it
   was cut short, displaced into the obstacle along its contact normals; a rollout without
   contacts is used as executed.
+- Degenerate demonstrations are refused like the other bad paths, and nothing stored changes:
+  one that does not move (extent under ``min_extent``), one that barely moves for the task
+  (extent under ``min_relative_extent`` of the stored positives' median start-goal
+  distance), one with two poses at the same stamp, one in a frame other than the store's.
+  After a refused demonstration the next ``label_demonstration`` is refused too (once), so
+  that the label meant for it does not land on an older demonstration.
+- Every change of the store is republished on ``demonstrations_markers``
+  (:mod:`pndmp_ros._logic.markers`).
 - Retraining runs on a worker thread owned by this class (never on the thread that serves
   the other callbacks); concurrent requests share one run. It warm-starts from the last model
   with the demonstrations that model has not seen (:meth:`PNDMP.partial_fit`), saves the
@@ -18,6 +26,7 @@
 from __future__ import annotations
 
 import concurrent.futures
+import dataclasses
 import logging
 import os
 import threading
@@ -31,7 +40,8 @@ from pndmp_core.model_io import atomic_write_text, dumps_model
 from pndmp_core.pndmp import PNDMP
 
 from .. import conversions as cv
-from ..validation import BadInput, check_path
+from ..validation import BadInput, check_motion, check_path
+from .markers import demonstration_markers, displaced_part
 from .negatives import StampCache, contacts_with_index, negative_of
 
 __all__ = ["DemoCollectorCore", "Reply"]
@@ -73,6 +83,13 @@ class DemoCollectorCore:
         Half-width in samples of the informative negative's window.
     mark_timeout : float, default=5.0
         Seconds a ``mark_negative`` without an unmarked rollout waits for the next one.
+    min_extent : float, default=0.001
+        Operator demonstrations whose extent (largest per-axis range) is smaller are refused,
+        metres.
+    min_relative_extent : float, default=0.05
+        Operator demonstrations whose extent is smaller than this fraction of the median
+        start-goal distance of the stored positive operator demonstrations are refused (no
+        test before the first positive).
     log : logger-like, optional
         Gets ``info``/``warning`` with formatted strings (an rclpy logger works).
     clock : callable, default=time.monotonic
@@ -80,8 +97,8 @@ class DemoCollectorCore:
 
     def __init__(self, store, *, model_path, factory=None, publish=None, frame_id="world",
                  max_poses=10000, retrain_on_negative=False, model_params=None,
-                 negative_push=0.5, negative_window=30, mark_timeout=5.0, log=None,
-                 clock=time.monotonic):
+                 negative_push=0.5, negative_window=30, mark_timeout=5.0, min_extent=0.001,
+                 min_relative_extent=0.05, log=None, clock=time.monotonic):
         self.store = store
         self.model_path = os.path.expanduser(os.fspath(model_path))
         self.factory = factory
@@ -93,6 +110,8 @@ class DemoCollectorCore:
         self.negative_push = float(negative_push)
         self.negative_window = int(negative_window)
         self.mark_timeout = float(mark_timeout)
+        self.min_extent = float(min_extent)
+        self.min_relative_extent = float(min_relative_extent)
         self.log = log if log is not None else _log
         self.clock = clock
         self.model_listeners = []          # callables(text) told of every new model
@@ -105,7 +124,12 @@ class DemoCollectorCore:
         self._worker = concurrent.futures.ThreadPoolExecutor(
             max_workers=1, thread_name_prefix="pndmp-retrain")
         self._queued = None
+        self._last_refused = None          # why the last demonstration was refused
+        self._markers_lock = threading.Lock()
+        self._marker_cache = {}
+        self._displaced_cache = {}
         self._restore_trained()
+        self._store_frames = {d.frame_id for d in self.store.list()}
 
     # ------------------------------------------------------------------ lifecycle
     def shutdown(self, wait=True):
@@ -131,23 +155,61 @@ class DemoCollectorCore:
         try:
             times, positions = check_path(path, expected_frame=self.frame_id,
                                           max_poses=self.max_poses, name="demonstration")
+            self._check_store_frame("demonstration")
+            check_motion(positions, min_extent=self.min_extent,
+                         task_distance=self._task_distance(),
+                         min_relative_extent=self.min_relative_extent)
         except BadInput as exc:
-            return self._refuse(f"demonstration refused, nothing stored: {exc}")
+            return self._refuse_demonstration(str(exc))
         demo_id = self.store.add(positions, times, frame_id=self.frame_id, source="operator",
                                  stamp=path.stamp)
+        self._stored()
         return self._accept(f"demonstration {demo_id} stored ({len(positions)} poses"
                             f"{'' if times is not None else ', no stamps'}); "
                             f"{self._counts_text()}", demo_id)
 
+    def _refuse_demonstration(self, reason):
+        self._last_refused = reason
+        return self._refuse(f"demonstration refused, nothing stored: {reason}")
+
+    def _stored(self):
+        """After a demonstration or rollout is stored: its frame is the store's now."""
+        self._last_refused = None
+        self._store_frames.add(self.frame_id)
+        self.publish_markers()
+
+    def _check_store_frame(self, name):
+        """Refuse new data when the store holds data in another frame than ``frame_id``."""
+        other = sorted(self._store_frames - {self.frame_id})
+        if other:
+            raise BadInput(f"{name} frame_id must be the frame of the stored demonstrations "
+                           f"and of the model trained on them ({', '.join(map(repr, other))}), "
+                           f"got {self.frame_id!r} (the frame_id parameter); use another "
+                           f"data_dir for another frame")
+
+    def _task_distance(self):
+        """Median start-goal distance of the stored positive operator demonstrations, or None."""
+        positives = self.store.list(source="operator", label="positive")
+        if not positives:
+            return None
+        return float(np.median([np.linalg.norm(d.points[-1] - d.points[0])
+                                for d in positives]))
+
     def label(self, positive):
         """Label the most recent unlabelled operator demonstration."""
         label = "positive" if positive else "negative"
+        if self._last_refused is not None:
+            reason, self._last_refused = self._last_refused, None
+            return self._refuse(f"nothing labelled: the last demonstration was refused "
+                                f"({reason}); publish it again, or call label_demonstration "
+                                f"again to label the most recent stored one")
         demo_id = self.store.label_latest_unlabelled(label, source="operator")
         if demo_id is None:
             return self._refuse(f"nothing to label: no unlabelled demonstration; "
                                 f"{self._counts_text()}")
         reply = self._accept(f"demonstration {demo_id} labelled {label}; {self._counts_text()}",
                              demo_id)
+        self.publish_markers()
         if not positive and self.retrain_on_negative:
             self.request_retrain()
         return reply
@@ -169,6 +231,7 @@ class DemoCollectorCore:
         try:
             times, positions = check_path(path, expected_frame=self.frame_id,
                                           max_poses=self.max_poses, name="rollout")
+            self._check_store_frame("rollout")
         except BadInput as exc:
             return self._refuse(f"rollout refused, nothing stored: {exc}")
         with self._lock:
@@ -185,6 +248,8 @@ class DemoCollectorCore:
                 label="negative" if marked else None,
                 contacts=contacts_with_index(contacts, positions),
                 plan=plan_points, plan_times=plan_times)
+        self._store_frames.add(self.frame_id)
+        self.publish_markers()
         if marked:
             reply = self._accept(f"rollout {rollout_id} stored and marked negative (the mark "
                                  f"came first); {self._counts_text()}", rollout_id)
@@ -204,6 +269,8 @@ class DemoCollectorCore:
                 return Reply(True, "contacts kept for their rollout")
             if contacts:
                 self.store.set_contacts(row.id, contacts_with_index(contacts, row.points))
+        if contacts:
+            self.publish_markers()
         return Reply(True, f"{len(contacts)} contacts attached to rollout {row.id}", row.id)
 
     def mark_negative(self):
@@ -215,6 +282,7 @@ class DemoCollectorCore:
                 return self._refuse(f"no unmarked rollout yet: the next rollout within "
                                     f"{self.mark_timeout:g} s will be marked negative")
             self.store.set_label(latest.id, "negative")
+        self.publish_markers()
         reply = self._accept(f"rollout {latest.id} marked negative "
                              f"({len(latest.contacts)} contacts); {self._counts_text()}",
                              latest.id)
@@ -285,6 +353,7 @@ class DemoCollectorCore:
                 return self._refuse(f"retrain failed, model unchanged: {exc}")
             elapsed = time.perf_counter() - t0
             self._emit_model(text)
+            self.publish_markers()     # the informative negatives are cut at the new duration
             return self._accept(f"model trained ({how}) on {len(positives)} positives and "
                                 f"{len(negatives)} negatives in {elapsed:.2f} s, saved to "
                                 f"{self.model_path}")
@@ -309,13 +378,43 @@ class DemoCollectorCore:
         if self.publish is not None and self.factory is not None:
             self.publish("model", self.factory.make("std_msgs/msg/String", data=text))
 
+    # ------------------------------------------------------------------ markers
+    def markers(self):
+        """The ``demonstrations_markers`` MarkerArray of the store as it is now."""
+        demos = self.store.list()
+        displaced = {}
+        trained = self._trained
+        duration = None if trained is None else float(trained[0].duration_)
+        for d in demos:
+            if d.source != "rollout" or d.label != "negative" or not d.contacts:
+                continue
+            key = (d.id, len(d.contacts), duration)
+            if key not in self._displaced_cache:
+                try:
+                    negative = self.negative_of(d)["positions"]
+                    plain = self.negative_of(dataclasses.replace(d, contacts=[]))["positions"]
+                    self._displaced_cache[key] = displaced_part(negative, plain)
+                except ValueError as exc:
+                    self.log.warning(f"markers: negative {d.id} not shown: {exc}")
+                    self._displaced_cache[key] = np.zeros((0, 3))
+            displaced[d.id] = self._displaced_cache[key]
+        return demonstration_markers(self.factory, demos, displaced=displaced,
+                                     cache=self._marker_cache)
+
+    def publish_markers(self):
+        """Publish :meth:`markers` on ``demonstrations_markers`` (no-op without a publisher)."""
+        if self.publish is None or self.factory is None:
+            return
+        with self._markers_lock:      # one array at a time, so the newest one is published last
+            self.publish("demonstrations_markers", self.markers())
+
     # ------------------------------------------------------------------ messages
     def on_demonstration(self, msg):
         """nav_msgs/Path on ``demonstrations``."""
         try:
             path = cv.path_to_arrays(msg, max_poses=self.max_poses)
         except ValueError as exc:
-            return self._refuse(f"demonstration refused, nothing stored: {exc}")
+            return self._refuse_demonstration(str(exc))
         return self.add_demonstration(path)
 
     def handle_label(self, request):

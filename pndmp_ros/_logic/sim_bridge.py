@@ -6,7 +6,7 @@ publishes, in this order, ``rollout_contacts`` (PoseArray, empty when there was 
 ``auto_mark_collisions`` is set, ``mark_negative``. All three rollout messages carry the
 ``execute`` message's header stamp, which is how the collector matches them (and the plan).
 The camera timer publishes ``camera/image_raw`` (rgb8), ``camera/depth`` (32FC1, metres),
-``camera/camera_info`` and ``/joint_states`` with one stamp.
+``camera/camera_info`` and ``joint_states`` with one stamp.
 
 PyBullet is not thread-safe: the node runs every callback of this class in one callback
 group, so calls never overlap.
@@ -112,6 +112,6 @@ class SimBridgeNodeCore:
         self.publish("camera/camera_info", cv.camera_model_to_info(
             f, camera, frame_id=self.camera_frame, stamp=now))
         names, positions, velocities = self.bridge.joint_state()
-        self.publish("/joint_states", cv.joint_state(f, names, positions, velocities,
-                                                     stamp=now))
+        self.publish("joint_states", cv.joint_state(f, names, positions, velocities,
+                                                    stamp=now))
         return camera

@@ -3,7 +3,9 @@
 A plan request takes one reference to the current model at its start and finishes on it,
 whatever arrives meanwhile; a new model is fully parsed and checked before the reference is
 replaced (one assignment), so a request never sees half a model. Before the first model, a
-plan answers an empty Path and says why.
+plan answers an empty Path and says why. Every plan served (a non-empty Path) is also
+published on ``planned_path`` for RViz, from a :class:`LatestPublisher` thread, after the
+answer has been handed back.
 """
 from __future__ import annotations
 
@@ -21,6 +23,7 @@ from pndmp_core.pndmp import PNDMP
 
 from .. import conversions as cv
 from ..validation import BadInput, check_frame, check_point
+from .latest import LatestPublisher
 
 __all__ = ["TrajectoryServerCore", "PlanResult"]
 
@@ -78,11 +81,15 @@ class TrajectoryServerCore:
         Poses per plan; 0 means the model's.
     log : logger-like, optional
         Gets ``info``/``warning`` with formatted strings (an rclpy logger works).
+    publish : callable or None
+        ``publish(endpoint_name, msg)``; every plan served goes to ``"planned_path"``.
     """
 
     def __init__(self, factory=None, *, frame_id="world", negative_weight=0.5, duration=0.0,
-                 n_points=0, log=None):
+                 n_points=0, log=None, publish=None):
         self.factory = factory
+        self._planned = None if publish is None else LatestPublisher(
+            lambda msg: publish("planned_path", msg), name="pndmp-planned-path", log=log)
         self.frame_id = str(frame_id)
         self.duration = float(duration)
         self.n_points = int(n_points)
@@ -228,7 +235,18 @@ class TrajectoryServerCore:
         path = cv.arrays_to_path(self.factory, result.times, result.positions,
                                  frame_id=self.frame_id, stamp=now,
                                  orientations=result.orientation)
+        if result.ok and self._planned is not None:
+            self._planned.submit(path)
         return self.factory.make("nav_msgs/srv/GetPlan_Response", plan=path)
+
+    def flush(self, timeout=None):
+        """Wait until the plans handed to ``planned_path`` are published; False on timeout."""
+        return True if self._planned is None else self._planned.flush(timeout)
+
+    def close(self):
+        """Stop the ``planned_path`` thread (after publishing what is waiting)."""
+        if self._planned is not None:
+            self._planned.close()
 
     def on_model(self, msg):
         """std_msgs/String with the model JSON."""

@@ -3,11 +3,13 @@
 The rclpy nodes create exactly these endpoints (``pndmp_ros._node.CoreNode``), and the
 in-process tests route messages by exactly this table, so the two cannot drift apart.
 
-Names are relative to the node's namespace (``/pndmp`` by default) except ``/joint_states``.
+Every name is relative to the node's namespace (``/pndmp`` by default), ``joint_states``
+included (as ros2_control publishes one per robot), so two robots can share a ROS domain.
 ``qos`` names a profile of :mod:`pndmp_ros.qos`: ``PATH`` (reliable, keep last 10),
-``MODEL`` (reliable, transient local, keep last 1), ``EVENT`` (reliable, keep last 10),
-``SENSOR`` (``qos_profile_sensor_data``). ``group`` names a callback group of the node:
-endpoints in one group never run concurrently; different groups may (MultiThreadedExecutor).
+``MODEL`` (reliable, transient local, keep last 1), ``LATCHED`` (the same, for the RViz
+topics), ``EVENT`` (reliable, keep last 10), ``SENSOR`` (``qos_profile_sensor_data``).
+``group`` names a callback group of the node: endpoints in one group never run concurrently;
+different groups may (MultiThreadedExecutor).
 """
 from __future__ import annotations
 
@@ -45,6 +47,8 @@ ENDPOINTS = {
                  description="plan a Path from request.start to request.goal"),
         Endpoint("sub", "model", "std_msgs/msg/String", "MODEL", "on_model", group="model",
                  description="PNDMP model (JSON); swapped atomically"),
+        Endpoint("pub", "planned_path", "nav_msgs/msg/Path", "LATCHED",
+                 description="every plan served, for RViz (published after the answer)"),
     ),
     "demo_collector": (
         Endpoint("sub", "demonstrations", "nav_msgs/msg/Path", "PATH", "on_demonstration",
@@ -66,6 +70,10 @@ ENDPOINTS = {
                  description="PNEM on all labelled data, warm-started; publishes model"),
         Endpoint("pub", "model", "std_msgs/msg/String", "MODEL",
                  description="the trained model (JSON), latched"),
+        Endpoint("pub", "demonstrations_markers", "visualization_msgs/msg/MarkerArray",
+                 "LATCHED",
+                 description="the stored demonstrations for RViz, republished on every "
+                             "change"),
     ),
     "sim_bridge": (
         Endpoint("sub", "execute", "nav_msgs/msg/Path", "PATH", "on_execute",
@@ -78,7 +86,7 @@ ENDPOINTS = {
                  description="contact points and normals (x axis; roll carries depth)"),
         Endpoint("pub", "mark_negative", "std_msgs/msg/Empty", "EVENT",
                  description="published on a collision when auto_mark_collisions is true"),
-        Endpoint("pub", "/joint_states", "sensor_msgs/msg/JointState", "SENSOR",
+        Endpoint("pub", "joint_states", "sensor_msgs/msg/JointState", "SENSOR",
                  description="Panda joint positions and velocities"),
         Endpoint("pub", "camera/image_raw", "sensor_msgs/msg/Image", "SENSOR",
                  description="overhead camera, rgb8"),

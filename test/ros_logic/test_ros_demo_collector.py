@@ -45,6 +45,11 @@ def collector(store, factory, tmp_path, published):
     c.shutdown()
 
 
+def _on(published, topic):
+    """The messages published on ``topic``."""
+    return [msg for name, msg in published if name == topic]
+
+
 def _add_demos(collector, factory, n=3, label=True):
     for k in range(n):
         t, p = demo(k)
@@ -144,7 +149,7 @@ def test_retrain_with_no_positives_fails_and_keeps_serving(collector, factory, s
     resp = collector.handle_retrain(factory.make("std_srvs/srv/Trigger_Request"))
     assert not resp.success
     assert resp.message.startswith("retrain needs at least one positive demonstration, got 0")
-    assert published == [] and not os.path.exists(collector.model_path)
+    assert _on(published, "model") == [] and not os.path.exists(collector.model_path)
     assert collector.on_demonstration(path_msg(factory, t, p)).ok
 
 
@@ -153,8 +158,7 @@ def test_retrain_saves_publishes_and_matches_a_direct_fit(collector, factory, pu
     resp = collector.handle_retrain(factory.make("std_srvs/srv/Trigger_Request"))
     assert resp.success, resp.message
     assert "fresh fit" in resp.message
-    (name, msg), = published
-    assert name == "model"
+    (msg,) = _on(published, "model")
     with open(collector.model_path, encoding="utf-8") as fh:
         assert fh.read() == msg.data
     served = PNDMP.from_dict(json.loads(msg.data))

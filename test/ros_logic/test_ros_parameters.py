@@ -74,7 +74,7 @@ def test_every_handler_exists_and_every_qos_is_known():
             if e.kind in ("sub", "srv"):
                 assert callable(getattr(core, e.handler, None)), (node, e.handler)
             if e.kind in ("pub", "sub"):
-                assert e.qos in ("PATH", "MODEL", "EVENT", "SENSOR"), (node, e.name)
+                assert e.qos in ("PATH", "MODEL", "LATCHED", "EVENT", "SENSOR"), (node, e.name)
             assert e.type.count("/") == 2
         for t in TIMERS[node]:
             assert callable(getattr(core, t.handler, None))
@@ -103,8 +103,34 @@ def test_launch_files_declare_the_issue_arguments(name):
     executables = {kw.value.value for node in ast.walk(tree) if isinstance(node, ast.Call)
                    for kw in node.keywords if kw.arg == "executable"}
     expected = {"trajectory_server", "demo_collector"} if name == "pndmp.launch.py" else {
-        "sim_bridge", "bottle_detector"}
+        "sim_bridge", "bottle_detector", "rviz2"}
     assert executables == expected
+
+
+def test_every_endpoint_name_is_relative_to_the_namespace():
+    # two robots in two namespaces on one ROS domain must not share a topic or a service
+    for node, endpoints in ENDPOINTS.items():
+        for e in endpoints:
+            assert not e.name.startswith("/") and not e.name.startswith("~"), (node, e.name)
+
+
+def test_sim_launch_starts_rviz_only_when_asked():
+    """rviz:=true starts rviz2 with config/pndmp.rviz; the default false never looks it up."""
+    with open(os.path.join(ROOT, "launch", "sim.launch.py"), encoding="utf-8") as fh:
+        tree = ast.parse(fh.read())
+    calls = [node for node in ast.walk(tree) if isinstance(node, ast.Call)]
+    (arg,) = [c for c in calls if getattr(c.func, "id", "") == "DeclareLaunchArgument"
+              and c.args[0].value == "rviz"]
+    assert {kw.arg: kw.value.value for kw in arg.keywords
+            if isinstance(kw.value, ast.Constant)}["default_value"] == "false"
+    (rviz,) = [c for c in calls if any(kw.arg == "executable" and kw.value.value == "rviz2"
+                                       for kw in c.keywords)]
+    keywords = {kw.arg: kw.value for kw in rviz.keywords}
+    condition = keywords["condition"]
+    assert condition.func.id == "IfCondition"
+    assert ast.unparse(condition.args[0]) == "LaunchConfiguration('rviz')"
+    assert "pndmp.rviz" in ast.unparse(keywords["arguments"])
+    assert ast.unparse(keywords["namespace"]) == "namespace"
 
 
 def test_sim_launch_turns_auto_mark_collisions_on():

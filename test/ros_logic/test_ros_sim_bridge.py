@@ -93,7 +93,7 @@ def test_bad_execute_paths_play_nothing(bridge, factory, published, kind, caplog
 def test_camera_timer_publishes_frames_with_one_stamp(bridge, published, typestore):
     camera = bridge.on_camera_timer(7.25)
     names = [n for n, _ in published]
-    assert names == ["camera/image_raw", "camera/depth", "camera/camera_info", "/joint_states"]
+    assert names == ["camera/image_raw", "camera/depth", "camera/camera_info", "joint_states"]
     rgb, depth, info, joints = (cdr_round_trip(typestore, m) for _, m in published)
     assert {cv.header_to_seconds(m.header) for m in (rgb, depth, info, joints)} == {7.25}
     assert rgb.encoding == "rgb8" and depth.encoding == "32FC1"
