@@ -116,13 +116,13 @@ class Demonstration:
     note: str = ""
 
     def as_training_demo(self):
-        """The demonstration in the form :meth:`PNDMP.fit` takes."""
+        """Return the demonstration in the form :meth:`PNDMP.fit` takes."""
         if self.times is None:
             return self.points
         return (self.times, self.points)
 
     def to_json(self):
-        """A JSON-able dict (the export format, one per line)."""
+        """Return a JSON-able dict (the export format, one per line)."""
         return {
             "id": self.id, "arrived": self.arrived, "source": self.source, "label": self.label,
             "labelled_at": self.labelled_at, "frame_id": self.frame_id, "stamp": self.stamp,
@@ -438,7 +438,7 @@ class DemoStore:
 
     # ------------------------------------------------------------------ reads
     def get(self, demo_id):
-        """The demonstration with id ``demo_id``; KeyError if there is none."""
+        """Return the demonstration with id ``demo_id``; KeyError if there is none."""
         rows = self._select("id = ?", (int(demo_id),))
         if not rows:
             raise KeyError(f"demonstration {demo_id} does not exist.")
@@ -463,20 +463,20 @@ class DemoStore:
         return self._select(" AND ".join(where), tuple(params))
 
     def latest(self, *, source="rollout", raw_only=True):
-        """The most recent demonstration of ``source`` (a raw one, not a built negative)."""
+        """Return the most recent demonstration of ``source`` (raw, not a built negative)."""
         where = "source = ?" + (" AND derived_from IS NULL" if raw_only else "")
         rows = self._select(where, (source,), order="id DESC", limit=1)
         return rows[0] if rows else None
 
     def find_by_stamp(self, stamp, *, source="rollout", tol=1e-9):
-        """The most recent raw demonstration of ``source`` whose header stamp is ``stamp``."""
+        """Return the most recent raw demonstration of ``source`` with header stamp ``stamp``."""
         rows = self._select("source = ? AND derived_from IS NULL AND stamp BETWEEN ? AND ?",
                             (source, float(stamp) - tol, float(stamp) + tol),
                             order="id DESC", limit=1)
         return rows[0] if rows else None
 
     def derived(self, demo_id):
-        """The demonstrations built from demonstration ``demo_id``."""
+        """Return the demonstrations built from demonstration ``demo_id``."""
         return self._select("derived_from = ?", (int(demo_id),))
 
     def labelled(self):
@@ -500,7 +500,7 @@ class DemoStore:
         return out
 
     def latest_model(self):
-        """The most recent :class:`ModelRecord`, or None."""
+        """Return the most recent :class:`ModelRecord`, or None."""
         with self._lock:
             row = self._conn.execute(
                 "SELECT id, created, path, positive_ids, negative_ids, note FROM models "

@@ -86,7 +86,7 @@ def check_path(path, *, expected_frame, max_poses, min_poses=2, name="path"):
 
 
 def extent(positions):
-    """The largest per-axis range of ``positions`` (n_poses, n_dims), in their units."""
+    """Return the largest per-axis range of ``positions`` (n_poses, n_dims), in their units."""
     positions = np.asarray(positions, dtype=float)
     return float(np.max(np.ptp(positions, axis=0))) if len(positions) else 0.0
 

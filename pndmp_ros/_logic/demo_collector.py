@@ -380,7 +380,7 @@ class DemoCollectorCore:
 
     # ------------------------------------------------------------------ markers
     def markers(self):
-        """The ``demonstrations_markers`` MarkerArray of the store as it is now."""
+        """Build the ``demonstrations_markers`` MarkerArray of the store as it is now."""
         demos = self.store.list()
         displaced = {}
         trained = self._trained

@@ -222,3 +222,50 @@ def test_array_sequences_for_rclpy_style_messages():
     with pytest.raises(ValueError, match=re.escape("sequences must be 'array' or 'numpy', got "
                                                    "'list'.")):
         cv.MessageFactory(lambda name: None, sequences="list")
+
+
+@settings(max_examples=200, deadline=None, derandomize=True)
+@given(st.lists(st.floats(min_value=0.0, max_value=4e9, allow_nan=False), min_size=1,
+                max_size=20))
+def test_vectorised_stamps_equal_seconds_to_stamp(factory, times):
+    secs, nanosecs = cv.seconds_to_sec_nanosec(times)
+    for t, s, ns in zip(times, secs, nanosecs):
+        ref = cv.seconds_to_stamp(factory, t)
+        assert (s, ns) == (ref.sec, ref.nanosec)
+        assert type(s) is int and type(ns) is int
+
+
+def test_vectorised_stamps_refuse_the_first_bad_time():
+    with pytest.raises(ValueError, match=re.escape("stamp must be a finite time >= 0 s, got "
+                                                   "-2.0.")):
+        cv.seconds_to_sec_nanosec([1.0, -2.0, float("nan")])
+
+
+def _reference_path(factory, times, positions, orientations, *, frame_id, stamp):
+    """The Path built pose by pose with pose_stamped (what arrays_to_path did before)."""
+    poses = [cv.pose_stamped(factory, positions[i], orientations[i], frame_id=frame_id,
+                             stamp=stamp + times[i]) for i in range(len(times))]
+    return factory.make("nav_msgs/msg/Path", header=cv.make_header(factory, stamp, frame_id),
+                        poses=poses)
+
+
+@pytest.mark.parametrize("per_pose", [False, True])
+def test_arrays_to_path_equals_the_pose_by_pose_build(factory, typestore, per_pose):
+    rng = np.random.default_rng(3)
+    times = np.cumsum(rng.uniform(0.001, 0.02, 40))
+    positions = rng.normal(size=(40, 3))
+    q = rng.normal(size=(40, 4)) if per_pose else cv.yaw_to_quaternion(0.4)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    msg = cv.arrays_to_path(factory, times, positions, frame_id="world", stamp=1234.5678,
+                            orientations=q)
+    ref = _reference_path(factory, times, positions, np.broadcast_to(q, (40, 4)),
+                          frame_id="world", stamp=1234.5678)
+    wire = typestore.serialize_cdr(msg, "nav_msgs/msg/Path")
+    assert wire == typestore.serialize_cdr(ref, "nav_msgs/msg/Path")   # byte for byte
+
+
+def test_arrays_to_path_checks_the_orientations_shape(factory):
+    with pytest.raises(ValueError, match=re.escape("orientations must have shape (4,) or "
+                                                   "(3, 4), got (2, 4).")):
+        cv.arrays_to_path(factory, np.zeros(3), np.zeros((3, 3)), frame_id="w", stamp=0.0,
+                          orientations=np.zeros((2, 4)))

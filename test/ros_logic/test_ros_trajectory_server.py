@@ -164,3 +164,27 @@ def test_swap_during_plans_never_mixes_models(factory):
         stop.set()
         th.join()
     assert server.model_version > 2
+
+
+def test_every_plan_served_is_published_on_planned_path(factory, model, typestore):
+    published = []
+    server = TrajectoryServerCore(factory, frame_id="world", negative_weight=0.0,
+                                  publish=lambda name, msg: published.append((name, msg)))
+    try:
+        empty = server.handle_plan(plan_request(factory, START, GOAL), now=3.0)   # no model
+        assert server.flush(timeout=5) and len(empty.plan.poses) == 0
+        assert published == []                      # an empty answer is not a plan
+        server.set_model(model)
+        for now in (4.0, 5.0):
+            resp = server.handle_plan(plan_request(factory, START, GOAL), now=now)
+            assert server.flush(timeout=5)
+            name, msg = published[-1]
+            assert name == "planned_path"
+            wire = typestore.serialize_cdr(msg, "nav_msgs/msg/Path")
+            assert wire == typestore.serialize_cdr(resp.plan, "nav_msgs/msg/Path")
+            assert cv.path_to_arrays(cdr_round_trip(typestore, msg)).stamp == now
+        bad = server.handle_plan(plan_request(factory, [np.nan, 0, 0], GOAL), now=6.0)
+        assert server.flush(timeout=5) and len(bad.plan.poses) == 0
+        assert len(published) == 2
+    finally:
+        server.close()

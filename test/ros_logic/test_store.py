@@ -244,3 +244,25 @@ def test_sigkill_loses_nothing_acknowledged(tmp_path):
     assert conn.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
     conn.close()
     store.close()
+
+
+def test_close_checkpoints_the_wal_into_the_database_file(tmp_path):
+    folder = tmp_path / "data"
+    s = DemoStore.open_dir(folder)
+    ids = [s.add(np.full((3, 3), float(k)), frame_id="world") for k in range(5)]
+    s.set_label(ids[2], "positive")
+    wal = folder / "pndmp.db-wal"
+    assert wal.exists() and wal.stat().st_size > 0       # the commits sit in the WAL
+    s.close()
+    assert not wal.exists() or wal.stat().st_size == 0
+    assert s.closed
+    s.close()                                             # a second close is a no-op
+    with pytest.raises(sqlite3.ProgrammingError):
+        s.counts()
+    # the database file alone holds everything
+    copy = tmp_path / "copy"
+    copy.mkdir()
+    (copy / "pndmp.db").write_bytes((folder / "pndmp.db").read_bytes())
+    with DemoStore.open_dir(copy) as again:
+        assert [d.id for d in again.list()] == ids
+        assert again.get(ids[2]).label == "positive"
