@@ -18,13 +18,16 @@ from nav_msgs.srv import GetPlan  # noqa: E402
 from rclpy.executors import MultiThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.qos import DurabilityPolicy, ReliabilityPolicy  # noqa: E402
+from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 from std_srvs.srv import SetBool, Trigger  # noqa: E402
+from visualization_msgs.msg import MarkerArray  # noqa: E402
 
 from pndmp_ros.store import DemoStore  # noqa: E402
 from pndmp_ros import conversions as cv  # noqa: E402
 from pndmp_ros import qos  # noqa: E402
-from pndmp_ros._node import rclpy_factory  # noqa: E402
+from pndmp_ros._node import message_type, rclpy_factory  # noqa: E402
+from pndmp_ros.conversions import MessageFactory  # noqa: E402
 from pndmp_ros.demo_collector import DemoCollector  # noqa: E402
 from pndmp_ros.trajectory_server import TrajectoryServer  # noqa: E402
 
@@ -78,6 +81,9 @@ def test_qos_constants():
     assert qos.MODEL_QOS.depth == 1
     assert qos.PATH_QOS.reliability == ReliabilityPolicy.RELIABLE and qos.PATH_QOS.depth == 10
     assert qos.SENSOR_QOS.reliability == ReliabilityPolicy.BEST_EFFORT
+    assert qos.LATCHED_QOS.durability == DurabilityPolicy.TRANSIENT_LOCAL
+    assert qos.LATCHED_QOS.reliability == ReliabilityPolicy.RELIABLE
+    assert qos.LATCHED_QOS.depth == 1
 
 
 def test_factory_builds_rclpy_messages():
@@ -95,6 +101,75 @@ def test_factory_builds_rclpy_messages():
                             "height": 6})()
     info = cv.camera_model_to_info(f, camera, frame_id="c", stamp=0.0)
     assert cv.camera_info_to_intrinsics(info)["fy"] == 2.0
+
+
+def test_fast_path_builds_the_same_path_as_the_generic_factory():
+    rng = np.random.default_rng(0)
+    times = np.cumsum(rng.uniform(0.001, 0.02, 400))
+    positions = rng.normal(size=(400, 3))
+    generic = MessageFactory(message_type, sequences="array")
+    for q in (cv.yaw_to_quaternion(0.3), rng.normal(size=(400, 4))):
+        fast = cv.arrays_to_path(rclpy_factory(), times, positions, frame_id="world",
+                                 stamp=1700000000.25, orientations=q)
+        slow = cv.arrays_to_path(generic, times, positions, frame_id="world",
+                                 stamp=1700000000.25, orientations=q)
+        assert isinstance(fast, Path) and fast == slow
+        assert serialize_message(fast) == serialize_message(slow)
+        back = cv.path_to_arrays(deserialize_message(serialize_message(fast), Path))
+        np.testing.assert_array_equal(back.positions, positions)
+        np.testing.assert_allclose(back.stamps, 1700000000.25 + times, rtol=0, atol=1e-9)
+
+
+def test_planned_path_and_markers_reach_a_late_subscriber(ros, tmp_path):
+    context, add, thread = ros
+    data_dir = tmp_path / "data"
+    model_path = str(data_dir / "model.json")
+    add(TrajectoryServer(context=context, namespace="v", parameter_overrides=[
+        Parameter("model_path", value=model_path)]))
+    add(DemoCollector(context=context, namespace="v", parameter_overrides=[
+        Parameter("data_dir", value=str(data_dir)), Parameter("n_components", value=3)]))
+    client = add(rclpy.create_node("viewer", namespace="v", context=context))
+    thread.start()
+    f = rclpy_factory()
+    pub = client.create_publisher(Path, "demonstrations", qos.PATH_QOS)
+    label = client.create_client(SetBool, "label_demonstration")
+    deadline = time.monotonic() + 10
+    while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    for k in range(3):
+        t, p = _demo(k)
+        pub.publish(cv.arrays_to_path(f, t, p, frame_id="world", stamp=10.0 + k))
+        deadline = time.monotonic() + 10
+        while not _call(label, SetBool.Request(data=True)).success:
+            assert time.monotonic() < deadline
+            time.sleep(0.05)
+    assert _call(client.create_client(Trigger, "retrain"), Trigger.Request(),
+                 timeout=120).success
+    request = GetPlan.Request()
+    request.start.pose.position.x, request.start.pose.position.y, \
+        request.start.pose.position.z = START
+    request.goal.pose.position.x, request.goal.pose.position.y, \
+        request.goal.pose.position.z = GOAL
+    plan = _call(client.create_client(GetPlan, "plan"), request).plan
+    deadline = time.monotonic() + 10
+    while len(plan.poses) == 0 and time.monotonic() < deadline:
+        time.sleep(0.1)
+        plan = _call(client.create_client(GetPlan, "plan"), request).plan
+    assert len(plan.poses) > 10
+    # subscribers that come after the fact still get the newest of each (transient local)
+    plans, arrays = [], []
+    client.create_subscription(Path, "planned_path", plans.append, qos.LATCHED_QOS)
+    client.create_subscription(MarkerArray, "demonstrations_markers", arrays.append,
+                               qos.LATCHED_QOS)
+    deadline = time.monotonic() + 10
+    while not (plans and arrays) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert plans and plans[-1] == plan
+    strips = [m for m in arrays[-1].markers if m.ns == "demonstrations" and m.action == 0]
+    with DemoStore.open_dir(data_dir) as store:
+        rows = store.list()
+    assert sorted(m.id for m in strips) == [d.id for d in rows]
+    assert all(m.color.g > 0.5 and m.color.r < 0.5 for m in strips)      # all positive
 
 
 def test_trajectory_server_parameters_and_descriptors(ros, tmp_path):

@@ -172,5 +172,9 @@ class TestSimLaunch(unittest.TestCase):
 class TestShutdown(unittest.TestCase):
 
     def test_exit_codes(self, proc_info):
-        # SIGINT from launch: every node ends cleanly (0) or by the signal (-2)
-        launch_testing.asserts.assertExitCodes(proc_info, allowable_exit_codes=[0, -2])
+        # SIGINT from launch at the end of the test: every node ends cleanly, with 0
+        launch_testing.asserts.assertExitCodes(proc_info, allowable_exit_codes=[0])
+
+    def test_no_traceback(self, proc_output):
+        for output in proc_output:
+            self.assertNotIn("Traceback", output.text.decode(errors="replace"))
