@@ -1,13 +1,14 @@
 # pndmp: two commands do all set-up on a fresh Debian machine with Python 3.11+.
 #   make demo   run the main end-to-end job (builds .venv on first use)
-#   make test   run the test suite (builds .venv on first use)
+#   make test   run the test suite, hypothesis derandomised (builds .venv on first use)
+#   make fuzz   run only the property tests, randomised, with 10x their examples
 PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 OUT ?= out
 EXTRAS := test,sim,plot,bag,data,cli
 
-.PHONY: test demo bench lint clean venv
+.PHONY: test fuzz demo bench lint clean venv
 
 venv: $(VENV)/.installed
 
@@ -24,6 +25,12 @@ test: venv
 	$(PY) -m pydocstyle --convention=numpy --add-ignore=D100,D101,D102,D103,D104,D105,D106,D107 \
 	    pndmp_ros launch test/ros
 	$(PY) -m pytest -q test
+
+# hypothesis profile "fuzz" (test/conftest.py): random examples, max_examples x FUZZ_FACTOR
+FUZZ_FACTOR ?= 10
+fuzz: venv
+	PNDMP_HYPOTHESIS_PROFILE=fuzz PNDMP_FUZZ_FACTOR=$(FUZZ_FACTOR) $(PY) -m pytest -q test \
+	    -m hypothesis
 
 # the paper's headline experiment in simulation (detect, plan, DAgger until the bottle is
 # moved without a collision), then the letters demo; --force: `make demo` may be re-run

@@ -180,25 +180,51 @@ def _quat_to_matrix(q):
 def quaternion_from_x_axis(direction, roll=0.0):
     """Return the unit quaternion with x axis ``direction``, rolled by ``roll`` rad about it.
 
-    The zero-roll rotation is the shortest arc from +x to ``direction``.
+    The zero-roll rotation is the shortest arc from +x to ``direction``. Any finite non-zero
+    ``direction`` works, subnormal and huge components included: it is scaled by its largest
+    component before it is normalised, and the arc's angle and axis come from ``atan2`` and
+    ``hypot`` rather than from squared components (which underflow).
+
+    Parameters
+    ----------
+    direction : array-like of shape (3,)
+        The x axis of the rotated frame; need not be a unit vector.
+    roll : float, default=0.0
+        Rotation about ``direction``, in radians.
+
+    Returns
+    -------
+    ndarray of shape (4,)
+        The quaternion ``(x, y, z, w)``, unit norm to rounding.
+
+    Raises
+    ------
+    ValueError
+        If ``direction`` is not a finite non-zero 3-vector, or ``roll`` is not finite.
     """
     d = np.asarray(direction, dtype=float)
-    norm = np.linalg.norm(d)
-    if d.shape != (3,) or not np.isfinite(norm) or norm == 0:
+    if d.shape != (3,) or not np.all(np.isfinite(d)) or not np.any(d):
         raise ValueError(f"direction must be a non-zero 3-vector, got {d.tolist()}.")
-    d = d / norm
-    c = float(d[0])                      # cos of the angle between +x and d
-    perp2 = float(d[1] * d[1] + d[2] * d[2])   # sin^2 of that angle
-    if perp2 == 0.0 and c < 0:
-        base = np.array([0.0, 0.0, 1.0, 0.0])   # half turn about +z
+    roll = float(roll)
+    if not math.isfinite(roll):
+        raise ValueError(f"roll must be a finite angle in rad, got {roll!r}.")
+    d = d / np.max(np.abs(d))            # largest component +-1: no overflow or underflow below
+    d = d / math.hypot(*d)
+    sin_angle = math.hypot(float(d[1]), float(d[2]))    # |x cross d|
+    if sin_angle == 0.0:
+        # along +x: identity; along -x: the half turn about +z (any perpendicular axis works)
+        base = (0.0, 0.0, 0.0, 1.0) if d[0] > 0 else (0.0, 0.0, 1.0, 0.0)
     else:
-        # shortest arc: (x cross d, 1 + c), with 1 + c = sin^2 / (1 - c) for c < 0 to avoid
-        # the cancellation near the antiparallel direction
-        w = 1.0 + c if c >= 0 else perp2 / (1.0 - c)
-        base = np.array([0.0, -float(d[2]), float(d[1]), w])
-        base /= np.linalg.norm(base)
-    half = 0.5 * float(roll)
-    spin = np.array([math.sin(half), 0.0, 0.0, math.cos(half)])   # about the local x
+        half_angle = 0.5 * math.atan2(sin_angle, float(d[0]))
+        # unit axis (0, -d_z, d_y) / |.|, rescaled first: sin_angle may be subnormal
+        ay, az = -float(d[2]), float(d[1])
+        big = max(abs(ay), abs(az))
+        ay, az = ay / big, az / big
+        norm = math.hypot(ay, az)
+        s = math.sin(half_angle) / norm
+        base = (0.0, ay * s, az * s, math.cos(half_angle))
+    half = 0.5 * roll
+    spin = (math.sin(half), 0.0, 0.0, math.cos(half))   # about the local x
     return _quat_multiply(base, spin)
 
 

@@ -1,12 +1,13 @@
 """Tests of pndmp_ros.conversions against the real Jazzy message classes (rosbags)."""
 import array
+import decimal
 import math
 import re
 
 import numpy as np
 import pytest
 from ros_helpers import cdr_round_trip
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from pndmp_ros import conversions as cv
@@ -89,14 +90,45 @@ def test_yaw_quaternion_inverse(yaw):
     np.testing.assert_allclose(x, [math.cos(yaw), math.sin(yaw), 0.0], atol=1e-12)
 
 
-@settings(max_examples=40, deadline=None)
-@given(st.tuples(*[st.floats(-1, 1)] * 3).filter(lambda v: np.linalg.norm(v) > 1e-3),
-       st.floats(0, 2 * math.pi - 1e-6))
-def test_quaternion_from_x_axis(direction, roll):
+_FINITE = st.floats(allow_nan=False, allow_infinity=False)
+
+
+def _unit_exact(v):
+    """Reference: ``v / |v|`` in 2000-digit decimal arithmetic (exact for any double)."""
+    with decimal.localcontext() as ctx:
+        ctx.prec = 2000
+        dec = [decimal.Decimal(float(x)) for x in v]
+        norm = sum(x * x for x in dec).sqrt()
+        return np.array([float(x / norm) for x in dec])
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.tuples(_FINITE, _FINITE, _FINITE).filter(any), st.floats(-2 * math.pi, 2 * math.pi))
+@example((-1.0, 0.0, 8.8e-162), 0.0)        # found by hypothesis: subnormal sin^2, norm 0.985
+@example((-1.0, 5e-324, 5e-324), 1.0)       # subnormal perpendicular part
+@example((1e308, -1e308, 1e308), 0.5)       # squares overflow
+@example((5e-324, 0.0, -5e-324), 3.0)       # every component subnormal
+def test_quaternion_from_x_axis_is_unit_and_maps_x_to_direction(direction, roll):
     q = cv.quaternion_from_x_axis(direction, roll)
-    assert np.linalg.norm(q) == pytest.approx(1.0, abs=1e-12)
-    d = np.asarray(direction) / np.linalg.norm(direction)
-    np.testing.assert_allclose(_rotate(q, [1, 0, 0]), d, atol=1e-9)
+    np.testing.assert_allclose(np.linalg.norm(q), 1.0, rtol=0, atol=1e-12)
+    d = _unit_exact(direction)
+    R = cv._quat_to_matrix(q)
+    np.testing.assert_allclose(R[:, 0], d, rtol=0, atol=1e-9)
+    # the zero-roll frame is the shortest arc: its rotation axis is perpendicular to +x
+    q0 = cv.quaternion_from_x_axis(direction)
+    assert q0[0] == 0.0 and q0[3] >= 0.0
+    np.testing.assert_allclose(np.linalg.norm(q0), 1.0, rtol=0, atol=1e-12)
+    # roll: the angle about d from the zero-roll y axis to the rolled y axis
+    y0, y1 = cv._quat_to_matrix(q0)[:, 1], R[:, 1]
+    angle = math.atan2(float(np.dot(np.cross(y0, y1), d)), float(np.dot(y0, y1)))
+    assert abs(math.remainder(angle - roll, 2 * math.pi)) < 1e-9
+
+
+def test_quaternion_from_x_axis_subnormal_example_is_exact_enough():
+    """The example hypothesis found: before the fix the quaternion's norm was 0.985."""
+    q = cv.quaternion_from_x_axis((-1.0, 0.0, 8.8e-162))
+    assert np.linalg.norm(q) == pytest.approx(1.0, abs=1e-15)
+    np.testing.assert_allclose(_rotate(q, [1, 0, 0]), [-1.0, 0.0, 0.0], atol=1e-15)
 
 
 def test_quaternion_from_x_axis_antiparallel():
@@ -108,6 +140,12 @@ def test_quaternion_from_x_axis_rejects_zero():
     with pytest.raises(ValueError, match=re.escape("direction must be a non-zero 3-vector, got "
                                                    "[0.0, 0.0, 0.0].")):
         cv.quaternion_from_x_axis([0.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match=re.escape("direction must be a non-zero 3-vector, got "
+                                                   "[1.0, inf, 0.0].")):
+        cv.quaternion_from_x_axis([1.0, math.inf, 0.0])
+    with pytest.raises(ValueError, match=re.escape("roll must be a finite angle in rad, got "
+                                                   "nan.")):
+        cv.quaternion_from_x_axis([1.0, 0.0, 0.0], math.nan)
 
 
 @pytest.mark.parametrize("encoding, shape, dtype", [

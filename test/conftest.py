@@ -1,0 +1,54 @@
+"""Suite-wide settings: hypothesis profiles and fixtures shared by several test folders.
+
+Hypothesis runs derandomised by default (profile ``deterministic``): every run of ``make test``
+draws the same examples, so the suite passes or fails the same way twice in a row. ``make
+fuzz`` selects the profile ``fuzz`` (``PNDMP_HYPOTHESIS_PROFILE=fuzz``): random examples, and
+each property test's own ``max_examples`` multiplied by ``PNDMP_FUZZ_FACTOR`` (default 10).
+A failure found by fuzzing is pinned with ``@example`` in the test that found it.
+"""
+import os
+
+import pytest
+from hypothesis import HealthCheck, settings
+
+settings.register_profile(
+    "deterministic", derandomize=True, deadline=None, max_examples=25, database=None,
+    print_blob=False)
+settings.register_profile(
+    "fuzz", derandomize=False, deadline=None, max_examples=250, print_blob=True,
+    suppress_health_check=[HealthCheck.too_slow])
+
+PROFILE = os.environ.get("PNDMP_HYPOTHESIS_PROFILE", "deterministic")
+settings.load_profile(PROFILE)
+
+
+def pytest_report_header(config):
+    return f"hypothesis profile: {PROFILE}"
+
+
+def pytest_collection_modifyitems(config, items):
+    """Under ``fuzz``, scale every property test's ``max_examples`` (set by its decorator)."""
+    if PROFILE != "fuzz":
+        return
+    factor = int(os.environ.get("PNDMP_FUZZ_FACTOR", "10"))
+    for item in items:
+        fn = getattr(getattr(item, "obj", None), "__func__", getattr(item, "obj", None))
+        # hypothesis reads this attribute when the test runs (not a public API: if a
+        # hypothesis release renames it, fuzzing falls back to each test's own count)
+        own = getattr(fn, "_hypothesis_internal_use_settings", None)
+        if own is not None:
+            fn._hypothesis_internal_use_settings = settings(
+                own, max_examples=own.max_examples * factor, derandomize=False)
+
+
+@pytest.fixture
+def run_cli(capsys):
+    """Run ``pndmp ARGS...`` in-process; return ``(exit code, stdout, stderr)``."""
+    from pndmp_cli import main
+
+    def run(*argv):
+        code = main([str(a) for a in argv])
+        out, err = capsys.readouterr()
+        return code, out, err
+
+    return run
