@@ -1,5 +1,6 @@
 """Tests of pndmp_core.model_io: versioned JSON model files."""
 import json
+import os
 import re
 import warnings
 
@@ -7,7 +8,7 @@ import numpy as np
 import pytest
 
 from pndmp_core import PNDMP
-from pndmp_core.model_io import ModelFileError, dumps_model, loads_model
+from pndmp_core.model_io import ModelFileError, atomic_write_text, dumps_model, loads_model
 
 
 def demos(seed=0, n_demos=3, n_points=80):
@@ -98,5 +99,59 @@ def test_missing_field_raises(fitted):
         PNDMP.from_dict(d)
 
 
-def test_model_error_is_a_value_error():
-    assert issubclass(ModelFileError, ValueError)
+@pytest.mark.parametrize("change, message", [
+    (dict(format_version="1.0"), "model file format_version must be [major, minor], got '1.0'."),
+    (dict(format_version=[1]), "model file format_version must be [major, minor], got [1]."),
+    (dict(n_dims="two"), "model file has an invalid value: invalid literal for int()"),
+    (dict(dmp_settings=None), "model file has an invalid value: "),
+])
+def test_malformed_fields_raise_a_model_file_error_that_names_them(fitted, change, message):
+    d = fitted.to_dict()
+    d.update(change)
+    with pytest.raises(ModelFileError, match=re.escape(message)):
+        PNDMP.from_dict(d)
+
+
+def test_callers_catching_value_error_catch_every_model_file_error(tmp_path):
+    """The CLI and the nodes catch ValueError for bad input; a bad model file is one."""
+    cases = {"bad.json": "{", "foreign.json": "[1, 2]", "old.json": json.dumps(
+        {"format": "pndmp-model", "format_version": [0, 9]})}
+    for name, text in cases.items():
+        (tmp_path / name).write_text(text)
+        with pytest.raises(ValueError) as info:
+            PNDMP.load(tmp_path / name)
+        assert type(info.value) is ModelFileError, name
+        assert str(info.value).startswith("model file"), name
+
+
+def _failing_replace(src, dst):
+    raise OSError(28, "No space left on device")
+
+
+def test_failed_atomic_write_removes_its_temporary_file_and_keeps_the_old_file(
+        tmp_path, monkeypatch):
+    path = tmp_path / "model.json"
+    path.write_text("old")
+    monkeypatch.setattr(os, "replace", _failing_replace)
+    with pytest.raises(OSError, match="No space left on device"):
+        atomic_write_text(path, "new")
+    assert [p.name for p in tmp_path.iterdir()] == ["model.json"]
+    assert path.read_text() == "old"
+
+
+def test_atomic_write_interrupted_while_writing_leaves_no_temporary_file(tmp_path,
+                                                                         monkeypatch):
+    """A failure inside the write itself (here: fsync), before the rename."""
+    def failing_fsync(fd):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(os, "fsync", failing_fsync)
+    with pytest.raises(KeyboardInterrupt):
+        atomic_write_text(tmp_path / "model.json", "new")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_atomic_write_into_a_missing_folder_raises_and_creates_nothing(tmp_path):
+    with pytest.raises(FileNotFoundError):
+        atomic_write_text(tmp_path / "absent" / "model.json", "new")
+    assert list(tmp_path.iterdir()) == []

@@ -1,13 +1,15 @@
 """The parameter table, config/pndmp.yaml and the wiring table agree (no ROS needed)."""
 import ast
 import os
+import sys
+import types
 
 import pytest
 from ruamel.yaml import YAML
 
 from pndmp_ros import _logic
 from pndmp_ros._logic.wiring import ENDPOINTS, TIMERS
-from pndmp_ros.parameters import PARAMETERS, SIM_CAMERA_POSE, describe
+from pndmp_ros.parameters import PARAMETERS, SIM_CAMERA_POSE, declare_parameters, describe
 
 ROOT = os.path.join(os.path.dirname(__file__), "..", "..")
 CORES = {"trajectory_server": _logic.TrajectoryServerCore,
@@ -36,15 +38,83 @@ def test_config_file_has_every_parameter_with_the_declared_default():
                 assert all(type(v) is type(s.default[0]) for v in values[s.name])
 
 
-def test_defaults_are_inside_their_ranges_and_descriptions_have_units():
+def _is_number(value):
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def test_defaults_are_inside_their_ranges_and_numbers_have_units():
     for node, specs in PARAMETERS.items():
         for s in specs:
             if s.low is not None:
                 assert s.low <= s.default <= s.high, (node, s.name)
-            assert s.description and s.text().startswith(s.description)
+            assert s.description, (node, s.name)
+            if _is_number(s.default):
+                assert s.unit, (node, s.name)
     assert describe("trajectory_server")["negative_weight"].read_only is False
     assert all(s.read_only for n, specs in PARAMETERS.items() for s in specs
                if s.name != "negative_weight")
+
+
+class _Msg:
+    """Stand-in for an rcl_interfaces message class (keyword fields, like rclpy's)."""
+
+    def __init__(self, **fields):
+        self.floating_point_range, self.integer_range = [], []
+        self.__dict__.update(fields)
+
+
+class _RecordingNode:
+    """Stand-in for ``rclpy.node.Node``: records each declaration and answers it like a node
+    started with a params file holding ``overrides``."""
+
+    def __init__(self, overrides):
+        self.overrides, self.declared = overrides, {}
+
+    def declare_parameter(self, name, value, descriptor):
+        assert name not in self.declared, f"{name} declared twice"
+        self.declared[name] = (value, descriptor)
+        return types.SimpleNamespace(value=self.overrides.get(name, value))
+
+
+@pytest.fixture
+def fake_rcl_interfaces(monkeypatch):
+    """``rcl_interfaces.msg`` with the three classes declare_parameters uses (no ROS here)."""
+    msg = types.ModuleType("rcl_interfaces.msg")
+    msg.ParameterDescriptor = msg.FloatingPointRange = msg.IntegerRange = _Msg
+    pkg = types.ModuleType("rcl_interfaces")
+    pkg.msg = msg
+    monkeypatch.setitem(sys.modules, "rcl_interfaces", pkg)
+    monkeypatch.setitem(sys.modules, "rcl_interfaces.msg", msg)
+
+
+@pytest.mark.parametrize("node_name", sorted(PARAMETERS))
+def test_declare_parameters_gives_each_descriptor_its_unit_range_and_access(
+        fake_rcl_interfaces, node_name):
+    specs = describe(node_name)
+    first = next(iter(specs))
+    node = _RecordingNode({first: "from the params file"})
+    values = declare_parameters(node, node_name)
+    # every parameter declared once with its default; the node's value (params file) returned
+    assert set(node.declared) == set(values) == set(specs)
+    assert values[first] == "from the params file"
+    for name, (default, d) in node.declared.items():
+        s = specs[name]
+        assert default == s.default and values.get(name) == node.overrides.get(name, s.default)
+        assert d.read_only is s.read_only
+        # what `ros2 param describe` shows: the description, then the unit in brackets
+        assert d.description.startswith(s.description)
+        if s.unit:
+            assert d.description.endswith(f" [{s.unit}]"), name
+        bounded = _is_number(s.default) and s.low is not None
+        floats = [(r.from_value, r.to_value, r.step) for r in d.floating_point_range]
+        ints = [(r.from_value, r.to_value, r.step) for r in d.integer_range]
+        if bounded and isinstance(s.default, float):
+            assert floats == [(s.low, s.high, 0.0)] and ints == [], name
+        elif bounded:
+            assert ints == [(s.low, s.high, 0)] and floats == [], name
+            assert all(type(v) is int for v in ints[0]), name
+        else:
+            assert floats == ints == [], name
 
 
 def test_camera_pose_is_a_rigid_transform_of_the_simulated_camera():
