@@ -339,7 +339,7 @@ gradient_fallback, reg, tol, max_iter, init
         self._fit_path(reference=None)
         return self
 
-    def partial_fit(self, positives=(), negatives=(), *, dt=None):
+    def partial_fit(self, positives=(), negatives=(), *, dt=None, replace_negatives=False):
         """Add demonstrations and refit, warm-started from the current model.
 
         The lambda = 0 fit depends only on the positives: it is kept when no positive is added
@@ -347,6 +347,10 @@ gradient_fallback, reg, tol, max_iter, init
         are then redone by continuation from it with all negatives. (Measured on the 2-D
         DAgger obstacle grid: starting each fit from the current model's parameters at the
         same lambda instead solved 10 of 48 runs against 25 of 48 for this continuation.)
+
+        With ``replace_negatives=True`` the given ``negatives`` replace the whole negative set
+        instead of being added to it (the DAgger loop's target negatives: one per failure
+        region, a new one replacing the old); the positives are still added.
         """
         check_is_fitted(self, "path_")
         positives = list(positives)
@@ -355,7 +359,8 @@ gradient_fallback, reg, tol, max_iter, init
         neg_demos, _ = self._demonstrations(negatives, "negatives", dt, self.n_dims_)
         pos = self._force_samples(pos_demos)
         self.positive_samples_ = self.positive_samples_ + pos
-        self.negative_samples_ = self.negative_samples_ + self._force_samples(neg_demos)
+        neg = self._force_samples(neg_demos)
+        self.negative_samples_ = neg if replace_negatives else self.negative_samples_ + neg
         self.positive_paths_ = self.positive_paths_ + [d.positions for d in pos_demos]
         lambda0 = self.path_.at(0.0)
         self._fit_path(reference=None if pos else lambda0, warm=lambda0 if pos else None)

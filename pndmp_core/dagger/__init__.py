@@ -22,8 +22,12 @@ References
 Positive and negative demonstrations-based dynamic motion primitive, Int. J. Advanced Robotic
 Systems, 2023, doi:10.1177/17298806231152997.
 """
+from ._guard import (Constraints, LineSearchResult, default_lambda_grid, demos_spread,
+                     lambda_line_search)
 from ._loop import dagger, shape_rmse
 from ._negatives import informative_negative
+from ._targets import (FailureRegion, TargetNegatives, bump_response, force_bump,
+                       project_normals, response_efficiency)
 from ._types import Contact, DaggerResult, Executor, IterationRecord, Outcome
 
 __all__ = [
@@ -35,4 +39,15 @@ __all__ = [
     "informative_negative",
     "shape_rmse",
     "dagger",
+    "TargetNegatives",
+    "FailureRegion",
+    "project_normals",
+    "force_bump",
+    "bump_response",
+    "response_efficiency",
+    "Constraints",
+    "LineSearchResult",
+    "lambda_line_search",
+    "default_lambda_grid",
+    "demos_spread",
 ]

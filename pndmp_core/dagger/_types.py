@@ -103,6 +103,18 @@ class IterationRecord:
         The lambda the trajectory was generated with (None: the model's own).
     outcome : Outcome
         The executor's full report.
+    query_lambda : float or None
+        The query lambda the trajectory was generated with, as resolved (the model's own
+        when ``negative_weight`` is None); with ``negative="target"`` the line search's choice.
+    shape_to_p0 : float
+        RMSE to the lambda = 0 plan outside every failure window so far (``nan`` when the
+        loop does not compute it).
+    refit_time : float
+        Seconds spent refitting after this rollout (0 when it was the last one).
+    line_search : object or None
+        The guard's :class:`~pndmp_core.dagger.LineSearchResult` that chose the NEXT query.
+    n_regions : int
+        Failure regions after this iteration (target loop; 0 otherwise).
     """
 
     iteration: int
@@ -114,6 +126,11 @@ class IterationRecord:
     trajectory: Any
     negative_weight: Optional[float] = None
     outcome: Optional[Outcome] = None
+    query_lambda: Optional[float] = None
+    shape_to_p0: float = float("nan")
+    refit_time: float = 0.0
+    line_search: Any = None
+    n_regions: int = 0
 
 
 @dataclass
@@ -134,6 +151,9 @@ class DaggerResult:
     negatives : list of dict
         The negatives added by the loop, in the order they were added, as demonstration
         mappings ``{"times", "positions", "start", "goal"}`` (the planned start and goal).
+        With ``negative="target"`` each one replaced the previous one in the model.
+    targets : TargetNegatives or None
+        The target loop's state (regions, p0), None for the other negatives.
     """
 
     success: bool
@@ -142,3 +162,4 @@ class DaggerResult:
     iterations: list
     model: Any
     negatives: list = field(default_factory=list)
+    targets: Any = None

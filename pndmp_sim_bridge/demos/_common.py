@@ -63,7 +63,9 @@ def _record(r, frame):
             "contact_links": sorted(set(o.info.get("contact_links", []))),
             "contact_obstacles": sorted(set(o.info.get("contact_obstacles", []))),
             "shape_rmse": r.shape_rmse, "wall_time": r.wall_time,
-            "negative_weight": r.negative_weight, "path": world}
+            "refit_time": r.refit_time, "shape_to_p0": r.shape_to_p0,
+            "negative_weight": r.negative_weight, "query_lambda": r.query_lambda,
+            "path": world}
 
 
 def _progress_printer(name, stream):
@@ -74,14 +76,16 @@ def _progress_printer(name, stream):
                f"{'success' if r.success else 'collision'}  "
                f"min clearance {1e3 * r.min_clearance:6.2f} mm  "
                f"contacts {len(r.outcome.contacts):3d}  shape rmse {1e3 * r.shape_rmse:5.1f} mm"
-               f"  {r.wall_time:5.2f} s")
+               f"  lambda {r.query_lambda if r.query_lambda is not None else float('nan'):4.2f}"
+               f"  {r.wall_time:5.2f} s (refit {r.refit_time:4.2f} s)")
         print(msg, file=stream, flush=True)
     return cb
 
 
 def _run_phase(model, frame, start, goal, executor, max_iter, negative_weight, positives,
-               progress):
+               progress, **dagger_kwargs):
+    """:func:`pndmp_core.dagger.dagger` in ``frame``; ``dagger_kwargs`` pass through."""
     from pndmp_core.dagger import dagger
     return dagger(model, frame.to_task(start), frame.to_task(goal), executor,
                   max_iter=max_iter, negative_weight=negative_weight,
-                  positives_for_shape=positives, progress=progress)
+                  positives_for_shape=positives, progress=progress, **dagger_kwargs)

@@ -44,8 +44,15 @@ OBSTACLE_REACH_HEIGHT = 0.24   # m, grasp target height of the reaches (fingerti
 OBSTACLE_PENETRATION = 0.01  # m, how far the obstacle's top reaches into the plain plan
 
 
+MODEL_SETTINGS = dict(trust_region=None, negative_covariance="positive_scatter",
+                      init="phase_bins")
+"""PNDMP settings of the target loop (spec 7): no trust region (it caps the lift at about
+8-10 mm here), the positives' scatter about the signed mean, phase-binned initialisation."""
+
+
 def obstacle_demo(out_dir=None, seed=0, max_iter=6, *, gui=False, negative_weight=0.6,
-                  n_demos=6, obstacle_at=0.5, progress_stream=None):
+                  n_demos=6, obstacle_at=0.5, progress_stream=None, negative="target",
+                  model_kwargs=None, dagger_kwargs=None):
     """DAgger around an unmodelled box obstacle on the Panda's learned reach (spec 8, item 4).
 
     The expert reaches run over the grid box from its left column to its right one, with
@@ -72,6 +79,11 @@ def obstacle_demo(out_dir=None, seed=0, max_iter=6, *, gui=False, negative_weigh
         Where along the plain plan (fraction of its samples) the obstacle stands.
     progress_stream : file-like or None
         Where the per-iteration progress lines go (None: nowhere).
+    negative : {"target", "informative", "executed"}, default="target"
+        The DAgger loop's negatives (:func:`pndmp_core.dagger.dagger`).
+    model_kwargs, dagger_kwargs : dict, optional
+        Override :data:`MODEL_SETTINGS` and the other PNDMP settings / extra ``dagger``
+        arguments (measurements of variants).
 
     Returns
     -------
@@ -87,7 +99,9 @@ def obstacle_demo(out_dir=None, seed=0, max_iter=6, *, gui=False, negative_weigh
     demos = reach_demonstrations(n_demos, seed, cfg)
     fdemos = [(t, TaskFrame(p[0], p[-1]).to_task(p)) for t, p in demos]
     kw = dict(n_components=6, amplitude_scaling=True, covariance_cap=None, settle=False,
-              random_state=seed)
+              random_state=seed, **MODEL_SETTINGS)
+    if model_kwargs:
+        kw.update(model_kwargs)
     t0 = time.perf_counter()
     model = PNDMP(negative_weight=negative_weight, **kw).fit(fdemos)
     base = PNDMP(negative_weight=0.0, **kw).fit(fdemos)
@@ -113,12 +127,16 @@ def obstacle_demo(out_dir=None, seed=0, max_iter=6, *, gui=False, negative_weigh
                                 safety_margin=SAFETY_MARGIN)
         t0 = time.perf_counter()
         res = _run_phase(model, frame, start, goal, ex, max_iter, None, fdemos,
-                         _progress_printer("obstacle", progress_stream))
+                         _progress_printer("obstacle", progress_stream), negative=negative,
+                         **(dagger_kwargs or {}))
 
         timings["dagger"] = time.perf_counter() - t0
         t0 = time.perf_counter()
-        res0 = _run_phase(base, frame, start, goal, ex, max_iter, 0.0, fdemos,
-                          _progress_printer("obstacle, lambda=0", progress_stream))
+        # the lambda = 0 plan does not depend on the negatives (its fit sees the positives
+        # only): one rollout says whether it collides
+        res0 = _run_phase(base, frame, start, goal, ex, 1, 0.0, fdemos,
+                          _progress_printer("obstacle, lambda=0", progress_stream),
+                          negative="informative")
         timings["baseline_lambda0"] = time.perf_counter() - t0
     finally:
         scene.close()

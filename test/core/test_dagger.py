@@ -296,7 +296,7 @@ def test_dagger_runs_with_the_tlfsd_baseline():
     from pndmp_experiments.tlfsd import TLFSD
     model = _fitted(TLFSD)
     result = dagger(model, START, GOAL, CircleObstacleExecutor([5.0, 0.2], 1.0, margin=0.1),
-                    max_iter=2)
+                    max_iter=2, negative="informative")
     assert len(model.negatives_) == len(result.negatives)
     assert np.isnan(result.iterations[0].shape_rmse)
 
@@ -307,7 +307,7 @@ def test_dagger_errors():
             "positives_for_shape must be given when shape_bound is set, got None.")):
         dagger(None, START, GOAL, None, shape_bound=1.0)
     with pytest.raises(ValueError, match=re.escape(
-            "negative must be one of 'informative', 'executed', got 'plan'.")):
+            "negative must be one of 'target', 'informative', 'executed', got 'plan'.")):
         dagger(None, START, GOAL, None, negative="plan")
     with pytest.raises(ValueError, match=re.escape("max_iter must be in [1, inf), got 0.")):
         dagger(None, START, GOAL, None, max_iter=0)

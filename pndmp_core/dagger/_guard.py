@@ -1,0 +1,121 @@
+"""The shape guard of the target loop: a line search on the query lambda (spec 7).
+
+Every contact a failure reported is kept as a constraint: its waypoint index, the failed
+plan's position there, an away direction (the projected normal reversed) and a need (its
+depth scaled so the deepest equals the measured clearance deficit, times ``need_factor``).
+After a refit, plans are generated on a lambda grid; a plan is *shape-ok* when its RMSE to
+the lambda = 0 plan outside every failure window is at most the bound; the smallest
+shape-ok lambda that meets every constraint is chosen, else the shape-ok one with the best
+(largest) smallest slack.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..demonstration import demo_positions, resample_path
+
+__all__ = ["Constraints", "LineSearchResult", "default_lambda_grid", "demos_spread",
+           "lambda_line_search"]
+
+
+def default_lambda_grid():
+    """0 to 0.2 by 0.01, then to 2.0 by 0.05 (spec 7)."""
+    return np.unique(np.round(np.r_[np.arange(0.0, 0.2, 0.01), np.arange(0.2, 2.0 + 1e-9, 0.05)],
+                              10))
+
+
+def demos_spread(positives, n):
+    """RMSE of the positives about their pointwise mean, each resampled to ``n`` points."""
+    paths = np.array([resample_path(demo_positions(d), n) for d in positives])
+    mean = paths.mean(axis=0)
+    return float(np.sqrt(np.mean(np.sum((paths - mean) ** 2, axis=-1))))
+
+
+class Constraints:
+    """The contacts kept as constraints: index, reference point, away direction, need."""
+
+    def __init__(self, n_dims):
+        self.index = np.zeros(0, dtype=int)
+        self.ref = np.zeros((0, n_dims))
+        self.away = np.zeros((0, n_dims))
+        self.need = np.zeros(0)
+
+    def __len__(self):
+        return len(self.index)
+
+    def add(self, plan, index, away, need):
+        """Append constraints: ``(plan[index] + P - plan[index]) . away >= need``."""
+        index = np.asarray(index, int)
+        self.index = np.r_[self.index, index]
+        self.ref = np.vstack([self.ref, np.asarray(plan, float)[index]])
+        self.away = np.vstack([self.away, np.asarray(away, float)])
+        self.need = np.r_[self.need, np.asarray(need, float)]
+
+    def slack(self, path):
+        """Slack (n_constraints,) of ``path``: its move along each away direction minus need."""
+        path = np.asarray(path, float)
+        idx = np.minimum(self.index, len(path) - 1)
+        return np.sum((path[idx] - self.ref) * self.away, axis=1) - self.need
+
+
+@dataclass
+class LineSearchResult:
+    """What the line search chose and why."""
+
+    negative_weight: float
+    feasible: bool
+    min_slack: float
+    shape_to_p0: float
+    n_shape_ok: int
+    grid: np.ndarray
+    slacks: np.ndarray
+    shapes: np.ndarray
+
+
+def lambda_line_search(generate, p0, constraints, outside, bound, grid):
+    """Choose the query lambda (see the module docstring).
+
+    Parameters
+    ----------
+    generate : callable
+        ``generate(lam)`` -> positions (n, D) up to x = 1.
+    p0 : ndarray of shape (n, D)
+        The lambda = 0 plan.
+    constraints : Constraints
+    outside : ndarray of bool, shape (n,)
+        Samples outside every failure window (where the shape is judged).
+    bound : float or None
+        Largest RMSE to ``p0`` over ``outside``; None: no bound.
+    grid : array-like of float
+        Candidate lambdas, increasing.
+
+    Returns
+    -------
+    LineSearchResult
+    """
+    grid = np.asarray(grid, float)
+    slacks = np.full(len(grid), -np.inf)
+    shapes = np.full(len(grid), np.inf)
+    for k, lam in enumerate(grid):
+        path = np.asarray(generate(float(lam)), float)
+        if path.shape != p0.shape:
+            continue
+        d = path - p0
+        shapes[k] = (float(np.sqrt(np.mean(np.sum(d[outside] ** 2, axis=1))))
+                     if np.any(outside) else 0.0)
+        slacks[k] = float(np.min(constraints.slack(path))) if len(constraints) else 0.0
+    ok = np.ones(len(grid), bool) if bound is None else shapes <= bound
+    if not np.any(ok):
+        ok = shapes == np.min(shapes)
+    feasible = ok & (slacks >= 0)
+    if np.any(feasible):
+        k = int(np.flatnonzero(feasible)[0])
+    else:
+        cand = np.flatnonzero(ok)
+        k = int(cand[np.argmax(slacks[cand])])
+    return LineSearchResult(negative_weight=float(grid[k]), feasible=bool(feasible[k]),
+                            min_slack=float(slacks[k]), shape_to_p0=float(shapes[k]),
+                            n_shape_ok=int(np.sum(ok)), grid=grid, slacks=slacks,
+                            shapes=shapes)
