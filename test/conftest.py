@@ -52,3 +52,24 @@ def run_cli(capsys):
         return code, out, err
 
     return run
+
+
+@pytest.fixture(scope="session")
+def letters_folder():
+    """The 2D letters folder; the test is skipped, with the reason, when it is absent."""
+    from pndmp_core.datasets import letters_dir
+
+    try:
+        return letters_dir()
+    except FileNotFoundError as exc:
+        pytest.skip(f"2D letters data absent (../shared/data/2Dletters): {exc}")
+
+
+@pytest.fixture(scope="module")
+def scene():
+    """A fresh ``GraspScene(seed=0)`` per test module (about 0.3 s to build), then closed."""
+    from pndmp_sim_bridge import GraspScene
+
+    s = GraspScene(seed=0)
+    yield s
+    s.close()

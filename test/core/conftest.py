@@ -41,6 +41,16 @@ def letter_joint_data(letter="B", n_demos=10):
 
 
 @pytest.fixture
+def one_blas_thread():
+    """One BLAS/OpenMP thread: on a loaded 2-core machine the threaded scikit-learn references
+    spend most of their time synchronising threads (use with ``pytest.mark.usefixtures``)."""
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(1):
+        yield
+
+
+@pytest.fixture
 def rng():
     return np.random.default_rng(0)
 

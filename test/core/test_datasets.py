@@ -11,15 +11,6 @@ from pndmp_core.datasets import (LASA_SHAPES, LETTERS_DT, available_letters, def
 from pndmp_core.datasets._letters import LETTERS_ENV
 
 
-@pytest.fixture(scope="module")
-def shared_letters():
-    """The shared letters folder; skipped (with the reason) when ../shared/data is absent."""
-    try:
-        return letters_dir()
-    except FileNotFoundError as exc:
-        pytest.skip(f"2D letters data absent (../shared/data/2Dletters): {exc}")
-
-
 def _write_letter(folder, name, n_demos=3, n_steps=50, dt=None, seed=0):
     rng = np.random.default_rng(seed)
     pos = np.cumsum(rng.normal(size=(n_demos, 2, n_steps)), axis=2)
@@ -32,9 +23,9 @@ def _write_letter(folder, name, n_demos=3, n_steps=50, dt=None, seed=0):
 
 # --------------------------------------------------------------------------- letters
 
-def test_load_letters_matches_file_and_its_velocities(shared_letters):
+def test_load_letters_matches_file_and_its_velocities(letters_folder):
     demos = load_letters("B", n_demos=10)
-    raw = np.load(shared_letters / "B.npz")
+    raw = np.load(letters_folder / "B.npz")
     assert len(demos) == 10
     for i, (t, pos) in enumerate(demos):
         assert t.shape == (200,) and pos.shape == (200, 2)
@@ -46,7 +37,7 @@ def test_load_letters_matches_file_and_its_velocities(shared_letters):
     assert demos[0][0][0] == 0.0
 
 
-def test_available_letters_are_the_alphabet(shared_letters):
+def test_available_letters_are_the_alphabet(letters_folder):
     assert available_letters() == [chr(c) for c in range(ord("A"), ord("Z") + 1)]
 
 

@@ -4,7 +4,6 @@ import re
 import numpy as np
 import pytest
 from hypothesis import assume, given, settings, strategies as st
-from threadpoolctl import threadpool_limits
 from numpy.testing import assert_allclose, assert_array_equal
 from sklearn.cluster import KMeans
 
@@ -12,12 +11,7 @@ from pndmp_core.validation import NotFittedError
 from pndmp_core.mixture import PNKMeans, initial_mixture, kmeans_plusplus, pn_kmeans
 
 
-@pytest.fixture(autouse=True)
-def _one_blas_thread():
-    """One BLAS/OpenMP thread in this module: on a loaded 2-core machine the threaded
-    scikit-learn references spend most of their time synchronising threads."""
-    with threadpool_limits(1):
-        yield
+pytestmark = pytest.mark.usefixtures("one_blas_thread")
 
 
 def _sklearn_lloyd(X, centres):

@@ -1,8 +1,18 @@
-"""Fixtures: the real ROS 2 Jazzy message definitions (rosbags typestore) as a factory."""
+"""Fixtures: the real ROS 2 Jazzy message definitions (rosbags typestore) as a factory, and
+an empty demonstration store."""
 import pytest
 from ros_helpers import make_typestore
 
 from pndmp_ros.conversions import MessageFactory
+from pndmp_ros.store import DemoStore
+
+
+@pytest.fixture
+def store(tmp_path):
+    """An empty :class:`DemoStore` in ``tmp_path / "data"``, closed after the test."""
+    s = DemoStore.open_dir(tmp_path / "data")
+    yield s
+    s.close()
 
 
 @pytest.fixture(scope="session")

@@ -8,14 +8,7 @@ from pndmp_ros import conversions as cv
 from pndmp_ros._logic import BottleDetectorCore, SimBridgeNodeCore
 from pndmp_ros._logic.bottle_detector import check_pose_matrix
 from pndmp_ros.parameters import SIM_CAMERA_POSE
-from pndmp_sim_bridge import GraspScene, SimBridgeCore
-
-
-@pytest.fixture(scope="module")
-def scene():
-    s = GraspScene(seed=0)
-    yield s
-    s.close()
+from pndmp_sim_bridge import SimBridgeCore
 
 
 @pytest.fixture

@@ -19,13 +19,6 @@ from pndmp_core.dagger import Contact
 from pndmp_ros.store import DemoStore
 
 
-@pytest.fixture
-def store(tmp_path):
-    s = DemoStore.open_dir(tmp_path / "data")
-    yield s
-    s.close()
-
-
 def test_open_dir_creates_wal_database(tmp_path):
     s = DemoStore.open_dir(tmp_path / "a" / "b")
     s.close()
