@@ -12,9 +12,14 @@ The scene is rebuilt from scratch for every reproducible run (sim-notes: ``saveS
 """
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import dataclasses
 import logging
 import math
+import os
+import sys
+import tempfile
 
 import numpy as np
 
@@ -95,6 +100,45 @@ def cell_center(cell, box_center=(0.55, 0.0), cell_size=0.12):
                      box_center[1] + (col - 1) * cell_size])
 
 
+@contextlib.contextmanager
+def _quiet_c_output():
+    """Send what C code writes to file descriptors 1 and 2 to a temporary file meanwhile.
+
+    PyBullet prints its build time on import and ``argv[0]=`` on connecting, from C, past
+    ``sys.stdout``. If the body raises, the captured text is written to stderr so that no
+    diagnostic is lost.
+    """
+    for stream in (sys.stdout, sys.stderr):
+        stream.flush()
+    saved = [os.dup(1), os.dup(2)]
+    failed = False
+    with tempfile.TemporaryFile() as sink:
+        try:
+            os.dup2(sink.fileno(), 1)
+            os.dup2(sink.fileno(), 2)
+            yield
+        except BaseException:
+            failed = True
+            raise
+        finally:
+            _flush_c_stdio()
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            for fd in saved:
+                os.close(fd)
+            if failed:
+                sink.seek(0)
+                sys.stderr.write(sink.read().decode(errors="replace"))
+
+
+def _flush_c_stdio():
+    """``fflush(NULL)``: empty the C library's stdio buffers into the redirected descriptors."""
+    try:
+        ctypes.CDLL(None).fflush(None)
+    except (OSError, AttributeError):  # no C library handle (not Linux/macOS)
+        pass
+
+
 def _box_parts(cfg):
     """Half extents and centres of the grid box walls (outer walls and dividers)."""
     n = 3
@@ -145,15 +189,16 @@ class GraspScene:
 
     def __init__(self, seed=0, gui=False, *, config=None, bottle_cell=None, bottle_xy=None,
                  bottle_yaw=None, with_bottle=True, with_sticker=True, obstacles=()):
-        import pybullet as p
-        import pybullet_data
-        from pybullet_utils import bullet_client
-
         self.config = cfg = config if config is not None else SceneConfig()
         self.seed = seed
         rng = check_random_state(seed)
-        self.client = c = bullet_client.BulletClient(
-            connection_mode=p.GUI if gui else p.DIRECT)
+        with _quiet_c_output():   # pybullet's build time (import) and argv[0]= (connect)
+            import pybullet as p
+            import pybullet_data
+            from pybullet_utils import bullet_client
+
+            self.client = c = bullet_client.BulletClient(
+                connection_mode=p.GUI if gui else p.DIRECT)
         c.setAdditionalSearchPath(pybullet_data.getDataPath())
         c.setPhysicsEngineParameter(deterministicOverlappingPairs=1)
         c.setGravity(0, 0, -9.81)

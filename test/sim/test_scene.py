@@ -1,10 +1,15 @@
 """Grasp scene (pndmp_sim_bridge/_scene.py): layout, bottle placement, determinism."""
+import os
 import re
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 
 from pndmp_sim_bridge import GraspScene, SceneConfig, SimBridgeCore, cell_center
+
+ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
 
 
 def test_cell_layout_and_errors():
@@ -70,3 +75,34 @@ def test_same_seed_gives_identical_contacts_and_final_poses():
 def _rest_xy():
     with GraspScene(seed=0, bottle_cell=4, bottle_yaw=0.3) as s:
         return s.bottle_state()[0][:2]
+
+
+def test_creating_a_scene_writes_nothing_to_stdout_or_stderr(capfd):
+    """PyBullet's C code prints ``argv[0]=`` on connecting; the scene silences fds 1 and 2."""
+    print("before", flush=True)
+    with GraspScene(seed=0):
+        pass
+    print("after", flush=True)
+    out, err = capfd.readouterr()
+    assert (out, err) == ("before\nafter\n", "")
+
+
+def test_importing_pybullet_through_the_scene_prints_nothing():
+    """A fresh interpreter: the build-time line that ``import pybullet`` writes is silenced."""
+    code = ("from pndmp_sim_bridge import GraspScene\n"
+            "GraspScene(seed=0).close()\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          cwd=ROOT, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert (done.stdout, done.stderr) == ("", "")
+
+
+def test_quiet_output_replays_what_was_captured_when_the_body_fails(capfd):
+    from pndmp_sim_bridge._scene import _quiet_c_output
+
+    with pytest.raises(RuntimeError, match="boom"):
+        with _quiet_c_output():
+            os.write(2, b"diagnostic from C\n")
+            raise RuntimeError("boom")
+    out, err = capfd.readouterr()
+    assert (out, err) == ("", "diagnostic from C\n")
