@@ -1,4 +1,4 @@
-"""The ``pndmp`` command line: ``pndmp <command> ...``.
+"""The ``pndmp`` command line: demos, the paper's experiments, the store, learning from a bag.
 
 One module per command in this package, each with ``add_arguments(parser)`` and
 ``main(args) -> int``; each calls a plain importable function that returns a results dict.
@@ -10,7 +10,9 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import re
 import sys
+import textwrap
 
 # (command name, module, one-line help). Modules are imported lazily so that a command's
 # optional dependencies (pybullet, rosbags, matplotlib) are only needed when it runs.
@@ -29,8 +31,31 @@ class CLIError(Exception):
         super().__init__(f"{what}: {value}" if value != "" else what)
 
 
+def plain_text(text, width=88):
+    """Return a docstring as ``--help`` text: no reST inline markup, paragraphs refilled.
+
+    ``:role:`target``` and ``:role:`~target``` become ``target``, ````literal```` and
+    ```text``` become ``literal`` and ``text``. Paragraphs that start unindented are refilled
+    to ``width`` columns; indented blocks (usage lines) are kept as written.
+    """
+    text = re.sub(r":[a-z]+:`~?([^`]+)`", r"\1", textwrap.dedent(text).strip())
+    text = re.sub(r"``([^`]+)``", r"\1", text)
+    text = re.sub(r"`([^`]+)`", r"\1", text)
+    blocks = re.split(r"\n\s*\n", text)
+    return "\n\n".join(b if b[:1].isspace() else textwrap.fill(" ".join(b.split()), width)
+                       for b in blocks)
+
+
 def build_parser():
-    parser = argparse.ArgumentParser(prog="pndmp", description=__doc__.splitlines()[0])
+    """The ``pndmp`` parser with one subparser per available command.
+
+    Descriptions are the command modules' docstrings as written (usage lines and indentation
+    kept, reST markup removed).
+    """
+    parser = argparse.ArgumentParser(
+        prog="pndmp", description=plain_text(__doc__.splitlines()[0]),
+        epilog="Run 'pndmp COMMAND --help' for a command's options.",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("-v", "--verbose", action="store_true", help="debug logging, tracebacks")
     parser.add_argument("-q", "--quiet", action="store_true", help="warnings and errors only")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
@@ -41,7 +66,8 @@ def build_parser():
             if exc.name == module_name:
                 continue  # command not built in this version
             raise
-        p = sub.add_parser(name, help=help_text, description=module.__doc__)
+        p = sub.add_parser(name, help=help_text, description=plain_text(module.__doc__),
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
         module.add_arguments(p)
         p.set_defaults(_module=module, _parser=p)
     return parser

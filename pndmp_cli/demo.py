@@ -10,7 +10,10 @@ obstacle demos print one progress line per DAgger iteration on stderr.
 """
 from __future__ import annotations
 
+import contextlib
 import importlib
+import logging
+import math
 import os
 import sys
 
@@ -41,53 +44,79 @@ def _import(module, name):
         raise CLIError("missing dependency for this demo", exc.name) from None
 
 
-def _row(label, value):
-    print(f"{label:<34} {value}")
-
-
 def _phase_rows(name, phase):
+    """Summary rows ``(label, value)`` of one DAgger phase (none when it did not run)."""
     if not phase:
-        return
+        return []
     clear = phase["iterations"][-1]["min_clearance"]
-    _row(f"{name}: status", f"{phase['status']} after {phase['n_iter']} iteration(s)")
-    _row(f"{name}: final min clearance (mm)", "n/a" if clear is None else f"{1e3 * clear:.2f}")
+    return [(f"{name}: status", f"{phase['status']} after {phase['n_iter']} iteration(s)"),
+            (f"{name}: final min clearance (mm)",
+             "n/a" if clear is None else f"{1e3 * clear:.2f}")]
 
 
-def _summary(name, result, out):
-    print(f"== pndmp demo {name}")
+def _summary_rows(name, result):
+    """The summary table of a demo's ``result`` as ``(label, value)`` rows."""
+    rows = []
     if name == "grasp":
         det = result["detection"]
-        _row("bottle found", det["found"])
+        rows.append(("bottle found", det["found"]))
         if det["found"]:
-            _row("detection error (mm)", f"{1e3 * det['position_error']:.2f}")
-            _row("yaw (deg)", "unknown" if det["yaw"] is None else
-                 f"{det['yaw'] * 57.29577951308232:.1f}")
-            _row("detector time (ms)", f"{1e3 * det['time']:.2f}")
+            rows.append(("detection error (mm)", f"{1e3 * det['position_error']:.2f}"))
+            rows.append(("yaw (deg)", "unknown" if det["yaw"] is None else
+                         f"{math.degrees(det['yaw']):.1f}"))
+            rows.append(("detector time (ms)", f"{1e3 * det['time']:.2f}"))
         task = result["task"]
-        _row("transfer", f"cell {task['bottle_cell']} -> cell {task['target_cell']}")
-        _phase_rows("approach", result.get("approach"))
-        _phase_rows("transfer (PNDMP)", result.get("transfer"))
-        _phase_rows("transfer (lambda=0)", result.get("baseline_lambda0"))
+        rows.append(("transfer", f"cell {task['bottle_cell']} -> cell {task['target_cell']}"))
+        rows += _phase_rows("approach", result.get("approach"))
+        rows += _phase_rows("transfer (PNDMP)", result.get("transfer"))
+        rows += _phase_rows("transfer (lambda=0)", result.get("baseline_lambda0"))
         phys = result.get("physics")
         if phys:
-            _row("physics replay", "bottle placed" if phys["success"] else "failed")
-            _row("bottle final cell", phys["final_cell"])
-            _row("placement error (mm)", f"{1e3 * phys['placement_error']:.2f}")
+            rows.append(("physics replay", "bottle placed" if phys["success"] else "failed"))
+            rows.append(("bottle final cell", phys["final_cell"]))
+            rows.append(("placement error (mm)", f"{1e3 * phys['placement_error']:.2f}"))
     elif name == "obstacle":
-        _phase_rows("reach (PNDMP)", result)
-        _phase_rows("reach (lambda=0)", result.get("baseline_lambda0"))
+        rows += _phase_rows("reach (PNDMP)", result)
+        rows += _phase_rows("reach (lambda=0)", result.get("baseline_lambda0"))
     else:
-        for key, value in result.items():
-            if isinstance(value, (int, float, str, bool)):
-                _row(key, value)
+        rows += [(key, value) for key, value in result.items()
+                 if isinstance(value, (int, float, str, bool))]
+    if "timings" in result:
+        rows.append(("wall time (s)", f"{result['timings']['total']:.2f}"))
+    return rows
+
+
+def _summary(name, result, out, stream=None):
+    """Print the demo's summary: its rows (labels padded to the longest), then the letters
+    demo's per-lambda table, then where the results are."""
+    stream = sys.stdout if stream is None else stream
+    rows = _summary_rows(name, result)
+    width = max((len(label) for label, _ in rows), default=0)
+    print(f"== pndmp demo {name}", file=stream)
+    for label, value in rows:
+        print(f"{label:<{width}}  {value}", file=stream)
+    if name == "letters":
         print(f"{'negative weight':>16} {'dist. to negatives':>19} "
-              f"{'RMSE to nearest positive':>25} {'goal error':>11}")
+              f"{'RMSE to nearest positive':>25} {'goal error':>11}", file=stream)
         for r in result["rows"]:
             print(f"{r['negative_weight']:>16.2f} {r['distance_to_negatives']:>19.3f} "
-                  f"{r['rmse_to_nearest_positive']:>25.3f} {r['goal_error']:>11.4f}")
-    if "timings" in result:
-        _row("wall time (s)", f"{result['timings']['total']:.2f}")
-    print(f"results: {out}")
+                  f"{r['rmse_to_nearest_positive']:>25.3f} {r['goal_error']:>11.4f}",
+                  file=stream)
+    print(f"results: {out}", file=stream)
+
+
+@contextlib.contextmanager
+def _one_line_per_iteration(verbose):
+    """The demos print a progress line per DAgger iteration: the DAgger loop's own INFO line
+    for it is dropped meanwhile (kept with --verbose), warnings still show."""
+    logger = logging.getLogger("pndmp_core.dagger")
+    level = logger.level
+    if not verbose:
+        logger.setLevel(logging.WARNING)
+    try:
+        yield
+    finally:
+        logger.setLevel(level)
 
 
 def main(args) -> int:
@@ -101,13 +130,10 @@ def main(args) -> int:
     os.makedirs(out, exist_ok=True)
     if args.name == "letters":
         result = _import("pndmp_experiments.letters_demo", "letters_demo")(out, seed=args.seed)
-    elif args.name == "grasp":
-        fn = _import("pndmp_sim_bridge.demos", "grasp_demo")
-        result = fn(out, seed=args.seed, max_iter=args.max_iter, gui=args.gui,
-                    progress_stream=sys.stderr)
     else:
-        fn = _import("pndmp_sim_bridge.demos", "obstacle_demo")
-        result = fn(out, seed=args.seed, max_iter=args.max_iter, gui=args.gui,
-                    progress_stream=sys.stderr)
+        fn = _import("pndmp_sim_bridge.demos", f"{args.name}_demo")
+        with _one_line_per_iteration(getattr(args, "verbose", False)):
+            result = fn(out, seed=args.seed, max_iter=args.max_iter, gui=args.gui,
+                        progress_stream=sys.stderr)
     _summary(args.name, result, out)
     return 0 if result.get("success", True) else 1

@@ -1,8 +1,9 @@
 """Reproduce an experiment of the paper: ``pndmp experiment NAME [--out DIR] [--seed N]``.
 
 Each experiment writes PNG figures and ``NAME.json`` to DIR (default ``out/NAME``) and prints
-its results table; ``all`` runs every experiment into DIR/<name>/ and writes DIR/report.md.
-An existing non-empty DIR is never overwritten unless ``--force`` is given.
+its results table; ``pndmp experiment all`` runs every experiment into DIR/<name>/ and
+writes DIR/report.md. An existing non-empty DIR is never overwritten unless ``--force`` is
+given.
 """
 from __future__ import annotations
 
