@@ -225,12 +225,17 @@ def _fmt_time(t):
     return f"{t:9.3f} s "
 
 
-def main(argv=None):
+def build_parser():
+    """The command line of this script (importable, so that the docs test can check it)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="smaller N for a smoke run")
     parser.add_argument("--threads", type=int, default=None,
                         help="limit BLAS/OpenMP threads (threadpoolctl) for every row")
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
     for line in machine_info():
         print(line)
     try:

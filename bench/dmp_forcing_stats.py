@@ -16,6 +16,7 @@ Measures, for letters B, E, Q, T, X (first 10 demonstrations, K = 100, D = 20, s
 
 Run: .venv/bin/python bench/dmp_forcing_stats.py
 """
+import argparse
 import os
 
 import numpy as np
@@ -71,7 +72,14 @@ def gmr_rmse(fss, demos, target, settings, n_components=6):
     return float(np.mean(errs))
 
 
-def main():
+def build_parser():
+    """The command line of this script: no options (``--help`` prints the docstring's first
+    line)."""
+    return argparse.ArgumentParser(description=__doc__.splitlines()[0])
+
+
+def main(argv=None):
+    build_parser().parse_args(argv)
     rng = np.random.default_rng(0)
     settings = DMPSettings()
     grad = DMPSettings(differentiator="gradient")

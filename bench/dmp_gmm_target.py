@@ -21,6 +21,7 @@ E[target | s] and Var[target | s] at the grid phases. The applied forcing is s E
 
 Run: .venv/bin/python bench/dmp_gmm_target.py
 """
+import argparse
 import os
 import warnings
 
@@ -72,7 +73,14 @@ def outputs(target, f):
     return f.force if target == "f" else f.applied
 
 
-def main():
+def build_parser():
+    """The command line of this script: no options (``--help`` prints the docstring's first
+    line)."""
+    return argparse.ArgumentParser(description=__doc__.splitlines()[0])
+
+
+def main(argv=None):
+    build_parser().parse_args(argv)
     settings = DMPSettings()
     t = np.arange(200) * DT
     print(f"{'letter':<7}{'K':>3}  {'target':<9}{'single %':>16}{'pooled %':>16}"

@@ -10,6 +10,7 @@ half the extent), without and with ``settle=True``.
 
 Run: .venv/bin/python bench/dmp_reproduction.py
 """
+import argparse
 import os
 
 import numpy as np
@@ -20,7 +21,14 @@ LETTERS = os.path.join(os.path.dirname(__file__), "..", "..", "shared", "data", 
 DT = 0.01
 
 
-def main():
+def build_parser():
+    """The command line of this script: no options (``--help`` prints the docstring's first
+    line)."""
+    return argparse.ArgumentParser(description=__doc__.splitlines()[0])
+
+
+def main(argv=None):
+    build_parser().parse_args(argv)
     savgol, grad = DMPSettings(), DMPSettings(differentiator="gradient")
     t = np.arange(200) * DT
     methods = ("foh", "euler", "zoh")

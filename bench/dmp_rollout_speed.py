@@ -8,6 +8,7 @@ Candidates for z_{k+1} = Phi z_k + P a_k + Q a_{k+1} on a (2, n_dims) state:
 
 Run: .venv/bin/python bench/dmp_rollout_speed.py
 """
+import argparse
 import timeit
 
 import numpy as np
@@ -39,7 +40,14 @@ def toeplitz_factory(phi, p, q, n):
     return run
 
 
-def main():
+def build_parser():
+    """The command line of this script: no options (``--help`` prints the docstring's first
+    line)."""
+    return argparse.ArgumentParser(description=__doc__.splitlines()[0])
+
+
+def main(argv=None):
+    build_parser().parse_args(argv)
     settings = DMPSettings()
     K, D = settings.stiffness, settings.effective_damping
     n, n_dims = 200, 3

@@ -113,11 +113,16 @@ def demo_rows(repeats=1):
              f"physics {r['timings'].get('physics', float('nan')):.2f} s")]
 
 
-def main(argv=None):
+def build_parser():
+    """The command line of this script (importable, so that the docs test can check it)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--poses", type=int, default=63, help="detector poses (>= 50)")
     parser.add_argument("--quick", action="store_true", help="18 poses, no demo row")
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
     warnings.simplefilter("ignore")
     n = 18 if args.quick else max(args.poses, 50)
     rows = detector_rows(n) + playback_rows()

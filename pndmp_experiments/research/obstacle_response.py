@@ -93,7 +93,8 @@ def response(args, seed, cfg):
     return out
 
 
-def main(argv=None):
+def build_parser():
+    """The command line of this script (importable, so that the docs test can check it)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--components", type=int, default=6)
     parser.add_argument("--reg", type=float, default=1e-6)
@@ -104,7 +105,11 @@ def main(argv=None):
                         help="model the height alone (a 1-D DMP of z)")
     parser.add_argument("--extra", default="{}",
                         help="more PNDMP keyword arguments, a Python dict literal")
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
     warnings.filterwarnings("ignore")
     cfg = SceneConfig()
     if args.sweep:

@@ -177,14 +177,19 @@ def _print_table(rows):
         print("  ".join(cells))
 
 
-def main(argv=None):
+def build_parser():
+    """The command line of this script (importable, so that the docs test can check it)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--out", default=None, help="write all rows as JSON here")
     parser.add_argument("--part", choices=("a", "b", "both"), default="both")
     parser.add_argument("--trust-region", default="3.0",
                         help="kappa for part B, or 'none' to disable the trust region")
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
     result = {}
     if args.part in ("a", "both"):
         rows = part_a(args.seeds)
