@@ -37,9 +37,9 @@ logger = logging.getLogger(__name__)
 
 EXPERIMENT_MODEL = dict(n_path_steps=1, path_tol=1e-6)
 """PNDMP settings every experiment uses unless it says otherwise: one PNEM fit on the lambda
-path (lambda = 0, then the training lambda, warm-started) at the usual tolerance 1e-6. The
-library default (4 steps at 1e-8) is 4-10 times slower per fit (measured on the letters:
-1.4-4.0 s against 0.2-0.4 s) and the letters experiment makes 500 fits."""
+path (lambda = 0, then the training lambda, warm-started) at the usual tolerance 1e-6: the
+library default (4 steps at 1e-8) is several times slower per fit, and the letters experiment
+makes 500 fits."""
 
 
 class Progress:

@@ -5,9 +5,8 @@ The camera looks straight down from ``SceneConfig.camera_position``; the image's
 matrices. TinyRenderer puts pixel centres on integer coordinates counted from the *bottom* row
 and then flips the rows (sim-notes), so in the OpenCV convention of
 :class:`~pndmp_perception.CameraModel` the centred frustum has ``cx = width / 2`` and
-``cy = height / 2 - 1``, not the textbook ``(width - 1) / 2, (height - 1) / 2``: measured here,
-the cap's pixel centroid sat at (+0.51, -0.51) px from the textbook projection over 20 poses
-(0.5-0.8 mm in back-projection); test/sim/test_camera.py holds the model to the renderer.
+``cy = height / 2 - 1``, not the textbook ``(width - 1) / 2, (height - 1) / 2`` (half a pixel
+off); test/sim/test_camera.py holds the model to the renderer.
 """
 from __future__ import annotations
 

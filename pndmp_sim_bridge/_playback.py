@@ -105,7 +105,7 @@ def solve_ik(scene, position, orientation, seed_q, *, refine=True, tol=1e-5):
     """Arm joint angles (7,) that put the grasp target at ``position`` with ``orientation``.
 
     PyBullet's solver starts from the body's *current* joint state (its ``currentPositions``
-    argument gave answers 5 cm off for the grasp-target link in pybullet 3.2.7, measured), so
+    argument gave wrong answers for the grasp-target link in pybullet 3.2.7), so
     the caller keeps the robot at (or near) ``seed_q``; ``seed_q`` is the null-space rest pose.
 
     Parameters

@@ -185,13 +185,9 @@ def extract_forcing(times, positions, settings=None, *, velocities=None, acceler
 
     Notes
     -----
-    Measured on the 2D letters (``bench/dmp_forcing_stats.py``; 10 demos, K = 100,
-    s_end = 0.01, Savitzky-Golay 11/4). Letter B, |f| median per quarter of x: 1.4e3, 6.5e3,
-    1.2e4, 5.6e3, max 1.6e5; |s f| median 770, 1040, 790, 99, max 8.3e3. White noise on the
-    positions reaches f with a gain growing 40-80x from the first to the last quarter (B:
-    2.0e4 to 9.6e5 per unit noise) but reaches s f with a flat gain (~1.1e4); np.gradient
-    doubles both (s f: ~2.3e4). In a standardised [s, f] sample set 80-99 % of the sum of
-    squares comes from x >= 0.5 (B, E, Q, T, X), 38-59 % for [s, s f].
+    Position noise reaches ``force`` with a gain that grows as the phase falls, and
+    ``applied`` = s f with a flat gain; hence PNDMP regresses ``applied`` (docs/decisions.md,
+    "Regression target s f").
     """
     settings = DMPSettings() if settings is None else settings
     if not isinstance(settings, DMPSettings):

@@ -39,9 +39,8 @@ component :math:`i` obeys the scalar ARMA(2, 2) recurrence
 filter all n_dims columns in C. The filter coefficients are cached with the discretisation.
 Its round-off relative to the plain matrix recurrence (:func:`propagate_loop`) grows like
 :math:`\epsilon / (D h)^2` (perturbing the coefficients of a double pole), about 1e-14 at 200
-steps. Measured for 200 steps in 3-D (``bench/dmp_rollout_speed.py``): 47 us, against 910 us
-for the Python loop and 25 us for a cached (2 n, n) impulse-response matrix product, which was
-not kept because it needs O(n^2) memory per grid length; a whole :func:`rollout` takes ~85 us.
+steps. A cached (2 n, n) impulse-response matrix is faster but needs O(n^2) memory per grid
+length; the timings are in docs/decisions.md ("FOH rollout through two lfilter calls").
 """
 from __future__ import annotations
 

@@ -101,15 +101,13 @@ def rollout(start, goal, times, applied_forcing, settings=None, *, method="foh",
         continuation keeps the input continuous (no acceleration jump) and is what the
         canonical system implies, but it decays at :math:`\alpha_s` (4.6 by default), slower
         than the system (:math:`\sqrt{K}` = 10), so the path can drift by up to
-        :math:`|a_{-1}| / K` after :math:`x = 1` before returning (measured on the letters with
-        new goals: :math:`|y(1) - g|` <= 3.3e-4 of the extent already at :math:`x = 1`, and
-        <= 8.3e-4 after settling with the default tolerance, about 300 extra steps).
+        :math:`|a_{-1}| / K` after :math:`x = 1` before returning (goal errors with and
+        without settling: docs/decisions.md, "Settling past x = 1").
     initial_velocity : array-like of shape (n_dims,), optional
         :math:`\dot y(t_0)` in position units per second; default 0 (a DMP starts at rest).
         A demonstration that is already moving at its first sample is reproduced from rest
-        with an error that peaks near :math:`x = 1/\sqrt{K}` (measured on letter B demo 7 with
-        the Savitzky-Golay derivatives: RMSE 1.25 % of the extent from rest, 0.07 % with its
-        estimated initial velocity).
+        with an error that peaks near :math:`x = 1/\sqrt{K}` (docs/decisions.md, "Settling
+        past x = 1").
 
     Returns
     -------

@@ -41,9 +41,8 @@ class DMPSettings:
     scaling_threshold : float, default=0.1
         A dimension is scaled only when :math:`|g_d - y_{0,d}|` exceeds this fraction of the
         demonstration's extent (the largest peak-to-peak range over its dimensions). Below it
-        the dimension is left unscaled (factor 1). Measured on the 2D letters: some
-        demonstrations have :math:`|g - y_0|` of 0.000 (E, x), 0.002 (B, y) of the extent, and
-        many dimensions lie between 0.01 and 0.1. Must be >= 0.
+        the dimension is left unscaled (factor 1): some letters start and end at almost the
+        same coordinate, where the factor would blow up. Must be >= 0.
     differentiator : {"savgol", "gradient"}, default="savgol"
         How :func:`~pndmp_core.dmp.extract_forcing` estimates velocity and acceleration from
         positions when they are not supplied: ``"savgol"`` is

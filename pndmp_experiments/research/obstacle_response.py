@@ -1,9 +1,9 @@
 """Does a PNDMP refit move the Panda reach the way its informative negative asks?
 
-The diagnostic behind the "Measured" notes of ``pndmp_sim_bridge.demos.obstacle_demo``. For
-each demonstration seed it fits the obstacle demo's model (the reach demonstrations over the
-grid box, in the transfer frame, amplitude scaling, lambda 0.6, no covariance cap), plans the
-demo's reach, and refits once with one negative:
+The diagnostic behind docs/decisions.md, "Obstacle demo (3-D)". For each demonstration seed it
+fits the obstacle demo's model (the reach demonstrations over the grid box, in the transfer
+frame, amplitude scaling, lambda 0.6, no covariance cap), plans the demo's reach, and refits
+once with one negative:
 
 - ``down``: the plan displaced 8 mm down (into an obstacle below it) around mid-path, a
   raised-cosine window of half-width 30 samples (``informative_negative``, push 0.5 of a
