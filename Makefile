@@ -7,6 +7,8 @@ VENV := .venv
 PY := $(VENV)/bin/python
 OUT ?= out
 EXTRAS := test,sim,plot,bag,data,cli
+# pytest workers (pytest-xdist); whole files go to one worker so that module fixtures run once
+TEST_WORKERS ?= 2
 
 .PHONY: test fuzz demo bench lint clean venv
 
@@ -24,13 +26,13 @@ test: venv
 	# the docstring checks of ament_pep257 (test/ros/test_pep257.py), also where ament is absent
 	$(PY) -m pydocstyle --convention=numpy --add-ignore=D100,D101,D102,D103,D104,D105,D106,D107 \
 	    pndmp_ros launch test/ros
-	$(PY) -m pytest -q test
+	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile test
 
 # hypothesis profile "fuzz" (test/conftest.py): random examples, max_examples x FUZZ_FACTOR
 FUZZ_FACTOR ?= 10
 fuzz: venv
-	PNDMP_HYPOTHESIS_PROFILE=fuzz PNDMP_FUZZ_FACTOR=$(FUZZ_FACTOR) $(PY) -m pytest -q test \
-	    -m hypothesis
+	PNDMP_HYPOTHESIS_PROFILE=fuzz PNDMP_FUZZ_FACTOR=$(FUZZ_FACTOR) $(PY) -m pytest -q \
+	    -n $(TEST_WORKERS) --dist loadfile -m hypothesis test
 
 # the paper's headline experiment in simulation (detect, plan, DAgger until the bottle is
 # moved without a collision), then the letters demo; --force: `make demo` may be re-run

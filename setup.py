@@ -29,6 +29,7 @@ setup(
         "cli": ["tqdm>=4.60"],
         "test": [
             "pytest>=7.4",
+            "pytest-xdist>=3.5",
             "hypothesis>=6.80",
             "scikit-learn>=1.3",
             "threadpoolctl>=3.1",
