@@ -1,9 +1,9 @@
 """Does a PNDMP refit move the Panda reach the way its informative negative asks?
 
-The diagnostic behind the "Measured" notes of ``pndmp_sim_bridge.demos.obstacle_demo``. For
-each demonstration seed it fits the obstacle demo's model (the reach demonstrations over the
-grid box, in the transfer frame, amplitude scaling, lambda 0.6, no covariance cap), plans the
-demo's reach, and refits once with one negative:
+The diagnostic behind docs/decisions.md, "Obstacle demo (3-D)". For each demonstration seed it
+fits the obstacle demo's model (the reach demonstrations over the grid box, in the transfer
+frame, amplitude scaling, lambda 0.6, no covariance cap), plans the demo's reach, and refits
+once with one negative:
 
 - ``down``: the plan displaced 8 mm down (into an obstacle below it) around mid-path, a
   raised-cosine window of half-width 30 samples (``informative_negative``, push 0.5 of a
@@ -109,7 +109,8 @@ def _label(args):
             f"trust_region = {args.trust_region}")
 
 
-def main(argv=None):
+def build_parser():
+    """The command line of this script (importable, so that the docs test can check it)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--components", type=int, default=6)
     parser.add_argument("--reg", type=float, default=1e-6)
@@ -128,7 +129,11 @@ def main(argv=None):
                         help="kappa, or 'none' (default: 3)")
     parser.add_argument("--extra", default="{}",
                         help="more PNDMP keyword arguments, a Python dict literal")
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
     warnings.filterwarnings("ignore")
     cfg = SceneConfig()
     if args.sweep:
