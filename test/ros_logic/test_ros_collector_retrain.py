@@ -16,8 +16,12 @@ def published():
 
 
 def _collector(store, factory, published, model_path, **kw):
-    return DemoCollectorCore(store, model_path=model_path, factory=factory,
-                             publish=lambda name, msg: published.append((name, msg)),
+    """A collector whose published models (the ``model`` endpoint only) go to ``published``."""
+    def publish(name, msg):
+        if name == "model":          # markers are republished on every change of the store
+            published.append((name, msg))
+
+    return DemoCollectorCore(store, model_path=model_path, factory=factory, publish=publish,
                              model_params=kw.pop("model_params", PARAMS), **kw)
 
 
