@@ -17,12 +17,13 @@ letter the means over repeats of:
 Usage::
 
     PYTHONPATH=$PWD .venv/bin/python bench/mixture_variants.py [--repeats R] [--seed S]
-        [--letters BEQTX] [--variant INIT,COV,KAPPA ...]
+        [--letters BEQTX] [--variant INIT,COV,KAPPA ...] [--extra "{'tol': 1e-6}"]
 
 ``--variant phase_bins,positive_scatter,none`` is one variant (KAPPA a float or "none");
 the default compares the four phase-binned variants.
 """
 import argparse
+import ast
 import time
 import warnings
 
@@ -71,14 +72,15 @@ def _positive_stats(task):
     return float(np.mean(own)), max(self_crossings(p) for p in pos)
 
 
-def run_variant(letter, variant, repeats, seed, task):
+def run_variant(letter, variant, repeats, seed, task, extra=None):
     init, cov, kappa = variant
     rows = []
     for r in range(repeats):
         t0 = time.perf_counter()
         model = PNDMP(10, negative_weight=0.5, n_points=200, init=init,
                       negative_covariance=cov, trust_region=kappa,
-                      random_state=model_seed(seed, ord(letter[0]), r), **MODEL)
+                      random_state=model_seed(seed, ord(letter[0]), r),
+                      **dict(MODEL, **(extra or {})))
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             model.fit(task["positives"], task["negatives"])
@@ -105,10 +107,14 @@ def main(argv=None):
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--letters", default="BEQTX")
     parser.add_argument("--variant", type=_variant, action="append")
+    parser.add_argument("--extra", default="{}",
+                        help="more PNDMP keyword arguments, a Python dict literal")
     args = parser.parse_args(argv)
     variants = args.variant or [("phase_bins", c, k) for c in ("signed", "positive_scatter")
                                 for k in (3.0, None)]
-    print(f"letters, lambda 0.5, K = 10, seed {args.seed}, {args.repeats} repeats (means)")
+    extra = ast.literal_eval(args.extra)
+    print(f"letters, lambda 0.5, K = 10, seed {args.seed}, {args.repeats} repeats (means), "
+          f"extra {extra}")
     print(f"{'letter':<6} {'init':<10} {'covariance':<16} {'kappa':>5} {'seg0':>6} {'seg':>6} "
           f"{'near0':>6} {'near':>6} {'near/own':>8} {'cross':>5} {'cross+':>6} "
           f"{'fit s':>6} {'stall':>5}")
@@ -116,7 +122,7 @@ def main(argv=None):
         task = letter_task(letter, seed=args.seed)
         own, cross_pos = _positive_stats(task)
         for variant in variants:
-            res = run_variant(letter, variant, args.repeats, args.seed, task)
+            res = run_variant(letter, variant, args.repeats, args.seed, task, extra)
             m = res.mean(axis=0)
             kappa = "none" if variant[2] is None else f"{variant[2]:g}"
             print(f"{letter:<6} {variant[0]:<10} {variant[1]:<16} {kappa:>5} {m[0]:6.2f} "

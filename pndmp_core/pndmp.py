@@ -5,23 +5,17 @@ Pipeline (spec sections 1-6):
 1. every demonstration is resampled to ``n_points`` uniform times and turned into force
    samples ``[s_m, target_m]`` by :func:`pndmp_core.dmp.extract_forcing` with its own start,
    goal and duration (negatives too);
-2. the mixture is trained along a lambda path: plain EM on the positives at lambda = 0, then
-   PNEM at each grid value up to ``negative_weight``, each warm-started from the previous one
+2. the mixture is trained along a lambda path: plain EM on the positives at lambda = 0 (from
+   K equal-count phase bins by default), then PNEM at each grid value up to
+   ``negative_weight``, each warm-started from the previous one
    (:func:`pndmp_core.extrapolation.fit_lambda_path`);
 3. :meth:`PNDMP.generate` retrieves the forcing term by GMR at every step of the time grid
    and integrates the transformation system with the first-order-hold recurrence.
 
 The regression target is the *applied* forcing term ``s f`` (``force_target="applied"``, the
-default) rather than ``f`` itself: dividing by ``s`` amplifies the late samples by up to
-``1/s_end`` (spec section 1's trap), and the standardised mixture is then dominated by that
-tail. The covariance of ``f`` itself is recovered as ``Cov[s f | s] / s^2``.
-``force_target="raw"`` models ``f`` as the spec writes it. Measured (README, "Design
-decisions"): the derivative-noise gain of ``f`` grows 40-80x from the first to the last
-quarter of a letter while that of ``s f`` is flat, and a demonstration whose target is affine
-in ``s`` is reproduced to 1e-3 of its range with ``s f`` but only to ~5e-3 with ``f``; on the
-smooth letters with 10 components ``f`` reproduces the pooled mean about one percentage point
-of the extent better (equal at 20 components), and DAgger on the 2-D obstacle cases solved
-15 of 24 case runs with ``s f`` against 13 with ``f``.
+default) rather than ``f`` itself, because dividing by ``s`` amplifies the late samples by up
+to ``1/s_end`` (spec section 1); the covariance of ``f`` is recovered as
+``Cov[s f | s] / s^2``. ``force_target="raw"`` models ``f`` as the spec writes it.
 
 References
 ----------
@@ -78,49 +72,76 @@ class PNDMP:
     Parameters
     ----------
     n_components : int, default=10
-        Number of Gaussian components of the forcing-term mixture.
+        K, Gaussian components of the forcing-term mixture over ``[s, target]``.
     negative_weight : float, default=0.0
-        lambda: weight of all negatives relative to all positives, in [0, 1) for training.
-        Also the default of :meth:`generate`; other values are reached through the lambda
-        path (interpolation, or extrapolation up to ``max_negative_weight``).
+        lambda in [0, 1): weight of all negatives relative to all positives in training, and
+        the default lambda of :meth:`generate`.
     n_points : int, default=200
-        Samples per demonstration after resampling, and default steps of :meth:`generate`.
-    stiffness, damping, s_end, amplitude_scaling, scaling_threshold, differentiator
-        DMP settings, see :class:`pndmp_core.dmp.DMPSettings` (damping None = 2 sqrt(K)).
+        Samples per demonstration after resampling (>= 3), and default steps of
+        :meth:`generate`.
+    stiffness : float, default=100.0
+        K of the transformation system, 1 / (normalised time)^2, > 0.
+    damping : float or None, default=None
+        D, 1 / (normalised time), > 0; None means critical damping ``2 sqrt(K)``.
+    s_end : float, default=0.01
+        Phase at the end of the movement, in (0, 1).
+    amplitude_scaling : bool, default=False
+        Scale each force by ``g - y0`` per dimension (see
+        :class:`pndmp_core.dmp.DMPSettings`).
+    scaling_threshold : float or None, default=None
+        Fraction of the extent below which a dimension is not amplitude-scaled (>= 0); None
+        means the DMPSettings default.
+    differentiator : {"savgol", "gradient"}, default="savgol"
+        Velocity and acceleration estimate of force extraction.
     force_target : {"applied", "raw"}, default="applied"
         Regression target: the applied forcing term ``s f`` or ``f`` itself.
-    mass_floor, covariance_cap, negative_covariance, trust_region, negative_weighting, \
-gradient_fallback, reg, tol, max_iter, init
-        PNEM settings, see :class:`pndmp_core.mixture.PNGaussianMixture`. Two defaults differ
-        from the mixture's (the spec's), chosen from measurements (README, "Design
-        decisions"): ``covariance_cap=None`` (with the cap 0.25 the 2-D DAgger obstacle cases
-        were solved in 0 of 48 runs, without it in 25; the simulated grasp likewise needs it
-        off) and ``gradient_fallback=True`` (PNEM stalls far less often; see the mixture).
-        ``init`` defaults to "phase_bins" here: the lambda = 0 fit starts from K equal-count
-        phase bins of the positives' samples, so a plan does not depend on ``random_state``.
+    mass_floor : float, default=0.5
+        rho in (0, 1] of PNEM: ``N_k >= rho N_k^+``.
+    covariance_cap : float or None, default=None
+        c in [0, 1) of PNEM's ``negative_covariance="signed"``; None: no cap (the mixture's
+        default is 0.25; docs/decisions/mix.md).
+    negative_covariance : {"signed", "positive_scatter"}, default="positive_scatter"
+        Covariance of the signed M-step: the signed scatter, or the positives' scatter about
+        the signed mean (docs/decisions/mix.md).
+    trust_region : float or None, default=3.0
+        kappa > 0: bound of each mean's move from its lambda = 0 value, in lambda = 0 standard
+        deviations (Mahalanobis); None: no bound (docs/decisions/mix.md).
+    negative_weighting : {"posterior", "density"}, default="posterior"
+        Weights of the negatives in the M-step (see PNGaussianMixture).
+    gradient_fallback : bool, default=True
+        Try a gradient step on the means when the M-step direction cannot be accepted.
+    reg : float, default=1e-6
+        Eigenvalue floor of every covariance, standardised units, >= 0.
+    tol : float, default=1e-6
+        Convergence tolerance of the lambda = 0 fit, on the per-sample objective.
+    max_iter : int, default=200
+        Iterations per fit.
+    init : {"phase_bins", "pnkmeans", "kmeans"}, default="phase_bins"
+        Initialisation of the lambda = 0 fit: K equal-count phase bins of the positives'
+        samples (deterministic), or (PN)Kmeans from k-means++ seeded by ``random_state``.
     n_path_steps : int, default=4
-        Number of PNEM fits on the lambda path after lambda = 0 (grid
+        PNEM fits on the lambda path after lambda = 0 (grid
         ``linspace(0, lambda_top, n_path_steps + 1)``).
     path_tol : float, default=1e-8
-        Convergence tolerance of the fits on the path (tighter than ``tol``: the
+        Convergence tolerance of the fits on the path, > 0 (tighter than ``tol``: the
         extrapolation slope amplifies convergence error).
     path_top : float or None, default=None
-        lambda_top, the top of the trained path; None means ``negative_weight`` when it is
-        positive, otherwise 0.5 when negatives are given (so that the request-time dial has a
-        path to interpolate along), otherwise 0 (no negatives: a single EM fit).
+        lambda_top in [0, 1), the top of the trained path; None means ``negative_weight`` when
+        it is positive, otherwise 0.5 when negatives are given, otherwise 0 (one EM fit).
     max_negative_weight : float, default=2.0
         Largest lambda that :meth:`generate` accepts (linear extrapolation beyond lambda_top).
     integrator : {"foh", "euler"}, default="foh"
         First-order-hold recurrence (second order) or semi-implicit Euler (reference).
     settle : bool or float, default=True
-        Because ``s_end f`` is not 0, ``y(x = 1)`` is not exactly the goal (letters, K = 100:
-        a few percent of the extent). With ``settle`` the rollout continues past ``x = 1``
-        (same step, forcing decaying with the phase) until position error, velocity and
-        forcing are below 1e-3 of the extent (or the given tolerance in position units), so
-        the trajectory is longer than ``duration`` by the settling time; False stops at
-        ``x = 1`` exactly. See :func:`pndmp_core.dmp.rollout`.
-    random_state : int, Generator or None, default=None
-        Seed of the k-means++ initialisation (``init="pnkmeans"`` or "kmeans" only).
+        Continue the rollout past ``x = 1`` (forcing decaying with the phase) until position
+        error, velocity and forcing are below 1e-3 of the extent, or below the given
+        tolerance in position units; False stops at ``x = 1``, where ``y`` is not exactly the
+        goal because ``s_end f`` is not 0. See :func:`pndmp_core.dmp.rollout`.
+    random_state : None, int >= 0, Generator or RandomState, default=None
+        Seed of the k-means++ draw (``init="pnkmeans"`` or "kmeans" only).
+
+    Every parameter is checked at :meth:`fit` against ``_parameter_constraints``
+    (TypeError for a wrong type, ValueError for a value out of its domain).
 
     Attributes
     ----------
@@ -148,7 +169,7 @@ gradient_fallback, reg, tol, max_iter, init
     def __init__(self, n_components=10, *, negative_weight=0.0, n_points=200, stiffness=100.0,
                  damping=None, s_end=0.01, amplitude_scaling=False, scaling_threshold=None,
                  differentiator="savgol", force_target="applied", mass_floor=0.5,
-                 covariance_cap=None, negative_covariance="signed", trust_region=3.0,
+                 covariance_cap=None, negative_covariance="positive_scatter", trust_region=3.0,
                  negative_weighting="posterior",
                  gradient_fallback=True, reg=1e-6, tol=1e-6, max_iter=200, init="phase_bins",
                  n_path_steps=4, path_tol=1e-8, path_top=None, max_negative_weight=2.0,
@@ -344,11 +365,21 @@ gradient_fallback, reg, tol, max_iter, init
 
         The lambda = 0 fit depends only on the positives: it is kept when no positive is added
         and warm-started from its current parameters otherwise; the PNEM fits along the path
-        are then redone by continuation from it with all negatives. (Measured on the 2-D
-        DAgger obstacle grid: starting each fit from the current model's parameters at the
-        same lambda instead solved 10 of 48 runs against 25 of 48 for this continuation.)
+        are then redone by continuation from it with all negatives.
+
+        Parameters
+        ----------
+        positives, negatives : sequence of demonstrations, default=()
+            Demonstrations to add, in the forms :meth:`fit` takes.
+        dt : float or None, default=None
+            Sampling step in seconds of demonstrations given without times.
+
+        Returns
+        -------
+        self
         """
         check_is_fitted(self, "path_")
+        self._validate_params()
         positives = list(positives)
         negatives = list(negatives)
         pos_demos, _ = self._demonstrations(positives, "positives", dt, self.n_dims_)

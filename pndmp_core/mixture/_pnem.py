@@ -3,8 +3,8 @@
 The estimator only holds state: the loop (E-step, accept/backtrack, convergence) is
 ``_base._BaseMixture.fit``, the safeguarded signed M-step (mass floor, covariance cap by
 bisection, trust region, floor) is the pure function ``_mstep.estimate_signed_parameters``,
-and the initialisation is PNKmeans (``_pnkmeans``). Everything runs in the standardised
-coordinates of the positives unless ``standardize=False``.
+and the initialisation is PNKmeans (``_pnkmeans``) or phase bins (``_phase_bins``). Everything
+runs in the standardised coordinates of the positives unless ``standardize=False``.
 
 References
 ----------
@@ -56,7 +56,8 @@ class PNGaussianMixture(_BaseMixture):
     mass_floor : float, default=0.5
         rho in (0, 1]: ``N_k >= rho N_k^+``.
     covariance_cap : float or None, default=0.25
-        c in [0, 1): ``S_k >= c S_k^+``; None disables the cap (the prototype's behaviour).
+        c in [0, 1): ``S_k >= c S_k^+``; None disables the cap. Applies to
+        ``negative_covariance="signed"`` only.
     negative_covariance : {"signed", "positive_scatter"}, default="signed"
         Covariance of the signed M-step: the signed scatter about the signed mean (spec 4,
         with ``covariance_cap``), or the positives' scatter about the signed mean,
@@ -83,9 +84,7 @@ class PNGaussianMixture(_BaseMixture):
         uncapped signed residual, an ascent direction; weights and covariances unchanged;
         projected into the trust region), with the same backtracking. The fit is still
         reported as stalled when that step improves L by less than ``tol``. Off by default
-        (the spec's PNEM); ``PNDMP`` turns it on (measured: letters B, E, Q, T, X, lambda 0.5,
-        10 repeats: stalls 41 -> 9 of 50 with the cap, 46 -> 19 without; 2-D DAgger obstacle
-        cases 23 -> 25 of 48 runs without the cap).
+        (the spec's PNEM); ``PNDMP`` turns it on (docs/decisions/mix.md).
     reg : float, default=1e-6
         Eigenvalue floor (standardised units, or data units with ``standardize=False``).
     reg_mode : {"clip", "add"}, default="clip"

@@ -153,3 +153,13 @@ def test_log_sum_exp_matches_scipy(weighted):
     # (the subtraction rounds at the scale of the largest entry: up to 1e5 eps)
     assert_allclose(np.exp(log_resp[finite]).sum(axis=1), 1.0, rtol=1e-10)
     assert not np.any(np.isnan(log_resp))
+
+
+def test_partial_fit_validates_parameters_set_after_fit():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        model = PNDMP(n_components=2, settle=False).fit(_demos())
+    model.set_params(trust_region=-1.0)
+    with pytest.raises(ValueError, match=re.escape("trust_region must be in (0, inf) or None, "
+                                                   "got -1.0.")):
+        model.partial_fit(negatives=[_demos()[0] + 0.1])
