@@ -42,6 +42,47 @@ def reach_demonstrations(n_demos, seed, cfg):
 
 OBSTACLE_REACH_HEIGHT = 0.24   # m, grasp target height of the reaches (fingertips at ~0.23)
 OBSTACLE_PENETRATION = 0.01  # m, how far the obstacle's top reaches into the plain plan
+FINGERTIP = 0.011             # m, closed fingertips below the grasp target
+
+
+def reach_model_kwargs(seed):
+    """PNDMP settings of the reach (all but ``negative_weight``)."""
+    return dict(n_components=6, amplitude_scaling=True, covariance_cap=None, settle=False,
+                random_state=seed)
+
+
+def reach_task(cfg):
+    """World start and goal (3,) of the reach: centre of cell 3 to centre of cell 5, m."""
+    return (np.r_[cfg.cell_center(3), OBSTACLE_REACH_HEIGHT],
+            np.r_[cfg.cell_center(5), OBSTACLE_REACH_HEIGHT])
+
+
+def reach_obstacle_box(base, start, goal, obstacle_at=0.5, penetration=OBSTACLE_PENETRATION):
+    """Half extents and centre (world, m) of the box standing under the plain plan.
+
+    ``base`` is the lambda = 0 model (task frame); the box stands on the table under the plan's
+    sample at ``obstacle_at`` (fraction of the samples), its top ``penetration`` above the
+    closed fingertips there.
+    """
+    frame = TaskFrame(start, goal)
+    plain = frame.to_world(base.generate(frame.to_task(start), frame.to_task(goal)).position)
+    mid = plain[int(round(obstacle_at * (len(plain) - 1)))]
+    top = mid[2] - FINGERTIP + penetration
+    return (0.025, 0.025, top / 2), (mid[0], mid[1], top / 2)
+
+
+def reach_executor(scene, goal, frame):
+    """The reach's executor: rest pose, move to the plan's start, play plan and finish.
+
+    Kinematic playback with closed fingers and ``SAFETY_MARGIN``; trajectories are in
+    ``frame`` (task frame), ``goal`` is the world goal (3,).
+    """
+    def prep(br, plan):
+        scene.reset_robot(REST_POSE, 0.0)
+        br.move_to(plan[0])
+
+    return _FinishingExecutor(SimBridgeCore(scene), goal, prepare=prep, frame=frame,
+                              fingers=0.0, safety_margin=SAFETY_MARGIN)
 
 
 def obstacle_demo(out_dir=None, seed=0, max_iter=6, *, gui=False, negative_weight=0.6,
@@ -86,31 +127,17 @@ def obstacle_demo(out_dir=None, seed=0, max_iter=6, *, gui=False, negative_weigh
     timings = {}
     demos = reach_demonstrations(n_demos, seed, cfg)
     fdemos = [(t, TaskFrame(p[0], p[-1]).to_task(p)) for t, p in demos]
-    kw = dict(n_components=6, amplitude_scaling=True, covariance_cap=None, settle=False,
-              random_state=seed)
+    kw = reach_model_kwargs(seed)
     t0 = time.perf_counter()
     model = PNDMP(negative_weight=negative_weight, **kw).fit(fdemos)
     base = PNDMP(negative_weight=0.0, **kw).fit(fdemos)
     timings["fit"] = time.perf_counter() - t0
-    start = np.r_[cfg.cell_center(3), OBSTACLE_REACH_HEIGHT]
-    goal = np.r_[cfg.cell_center(5), OBSTACLE_REACH_HEIGHT]
+    start, goal = reach_task(cfg)
     frame = TaskFrame(start, goal)
-    plain = frame.to_world(base.generate(frame.to_task(start), frame.to_task(goal)).position)
-    mid = plain[int(round(obstacle_at * (len(plain) - 1)))]
-    fingertip = 0.011                    # closed fingertips below the grasp target, m
-    top = mid[2] - fingertip + OBSTACLE_PENETRATION
-    half = (0.025, 0.025, top / 2)
-    center = (mid[0], mid[1], top / 2)
+    half, center = reach_obstacle_box(base, start, goal, obstacle_at)
     scene = GraspScene(seed, gui=gui, with_bottle=False, obstacles=[(half, center)])
     try:
-        bridge = SimBridgeCore(scene)
-
-        def prep(br, plan):
-            scene.reset_robot(REST_POSE, 0.0)
-            br.move_to(plan[0])
-
-        ex = _FinishingExecutor(bridge, goal, prepare=prep, frame=frame, fingers=0.0,
-                                safety_margin=SAFETY_MARGIN)
+        ex = reach_executor(scene, goal, frame)
         t0 = time.perf_counter()
         res = _run_phase(model, frame, start, goal, ex, max_iter, None, fdemos,
                          _progress_printer("obstacle", progress_stream))
