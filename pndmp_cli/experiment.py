@@ -32,6 +32,12 @@ def add_arguments(parser, cli_name="experiment"):
                              "../shared/data/2Dletters beside the repository)")
     parser.add_argument("--jobs", type=int, default=1,
                         help="worker processes for letters and iterations (default: 1)")
+    parser.add_argument("--quick", action="store_true",
+                        help="obstacles: smallest sizes (one case per scenario, or two)")
+    parser.add_argument("--scenarios", default=None,
+                        help="obstacles: comma-separated scenarios (default: all)")
+    parser.add_argument("--methods", default=None,
+                        help="obstacles: comma-separated methods (default: all)")
     parser.add_argument("--no-plot", action="store_true", help="numbers only, no figures")
     parser.add_argument("--force", action="store_true",
                         help="write into an existing non-empty output folder")
@@ -86,6 +92,14 @@ def main(args) -> int:
         kwargs["data_dir"] = args.data_dir
     if name in ("letters", "iterations", "all"):
         kwargs["n_jobs"] = args.jobs
+    if name == "obstacles":
+        kwargs["quick"] = args.quick
+        if args.scenarios:
+            kwargs["scenarios"] = tuple(v.strip() for v in args.scenarios.split(","))
+        if args.methods:
+            kwargs["methods"] = tuple(v.strip() for v in args.methods.split(","))
+    elif args.quick or args.scenarios or args.methods:
+        raise CLIError("--quick, --scenarios and --methods apply to obstacles only", name)
     if name == "all":
         command = f"pndmp experiment all --out {out} --seed {args.seed}"
         if args.repeats is not None:
@@ -101,5 +115,8 @@ def main(args) -> int:
     else:
         print(f"== {name} ({result.get('elapsed_s', 0.0):.1f} s)")
         print(format_plain_table(result["table"]))
+        if name == "obstacles":
+            for note in result.get("notes", []):
+                print(f"- {note}")
         print(f"results: {out / (name + '.json')}")
     return 0

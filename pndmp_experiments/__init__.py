@@ -10,7 +10,7 @@ from importlib import import_module
 __all__ = ["EXPERIMENTS", "get_experiment"]
 
 EXPERIMENTS = ("letters", "iterations", "extrapolation", "reversibility", "continuity",
-               "obstacle2d", "baseline")
+               "obstacle2d", "baseline", "obstacles")
 """Experiment names, in the order ``all`` runs them."""
 
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import logging
+import sys
 import time
 from pathlib import Path
 
@@ -55,6 +56,16 @@ class Progress:
     def update(self, n=1):
         if self._bar is not None:
             self._bar.update(n)
+
+    def write(self, message):
+        """Print one line on stderr above the bar (``bar.write``); nothing without a bar."""
+        if self._bar is None:
+            return
+        write = getattr(self._bar, "write", None)
+        if write is not None:
+            write(message, file=sys.stderr)
+        else:
+            print(message, file=sys.stderr, flush=True)
 
     def close(self):
         if self._bar is not None:

@@ -15,6 +15,8 @@ TINY = dict(
                     sensitivity=None),
     baseline=dict(cases=CASES[:1], letters=("E",), max_iter=2, obstacle_components=4,
                   letter_components=4),
+    obstacles=dict(quick=True, scenarios=("obstacle2d",), methods=("GMR-DMP (lambda=0)",),
+                   max_iter=2, n_components_2d=4),
 )
 
 

@@ -1,0 +1,394 @@
+"""Obstacles benchmark: DAgger methods against an oracle that knows the obstacle (issue 9, 4).
+
+Scenarios (:mod:`.obstacle_suite`): obstacle2d's four circle cases; a graded 2-D suite of
+one-sided demonstrations with circles inside and outside the arcs that penetrate the lambda = 0
+plan by 0.05 to 1.5 times the demonstrations' spread (3 demonstration seeds x 5 depths per
+side); the 3-D Panda reach of ``pndmp demo obstacle`` (seeds 0-4); the ROS integration test's
+pillar at 3, 8 and 15 mm (seeds 0-2), through the PandaExecutor (no ROS).
+
+Methods (:data:`METHODS`, a table of callables), each given at most ``max_iter`` rollouts:
+
+- ``PNDMP target``: ``dagger(..., negative="target")`` (the new loop of spec 7; reported as
+  unavailable while ``dagger`` does not accept the option);
+- ``PNDMP informative``: ``dagger(..., negative="informative")`` (informative negatives);
+- ``GMR-DMP (lambda=0)``: the same loop on a PNDMP with ``negative_weight=0``;
+- ``TLFSD``: :class:`pndmp_experiments.tlfsd.TLFSD` in the same loop, its failure GMM re-fitted
+  on the failed rollouts' informative negatives every iteration (as the baseline experiment);
+- ``oracle``: movement_primitives' DMP with the obstacle-avoidance coupling term at the
+  obstacle's point (circle: its centre; box: the centre of its face nearest the lambda = 0
+  plan), imitating the mean demonstration, gain by a fixed rule (:mod:`.oracle`).
+
+Reported per method and scenario: cleared (a collision-free rollout within ``max_iter``, no
+shape bound in the loop), iterations (of the cleared cases), final clearance (the last
+rollout's minimum clearance beyond the required margin: >= 0 is clear), shape (RMSE to the
+nearest positive over the samples outside the obstacle's span along the start -> goal axis)
+and its ratio to the oracle's on the same case (median over cases), and wall time per
+iteration (generate, execute, refit; the oracle: its whole gain search, counted as one
+iteration). 3-D lengths in mm.
+"""
+from __future__ import annotations
+
+import functools
+import logging
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from pndmp_core.dagger import dagger
+
+from ._common import Progress, pyplot, save_figure, shape_of, summary, write_result
+from .obstacle_suite import (GRADED_FRACTIONS, PILLAR_DEPTHS, SCENARIOS, build_cases,
+                             shape_outside_span)
+
+__all__ = ["METHODS", "ORACLE", "available_methods", "run_obstacles"]
+
+logger = logging.getLogger(__name__)
+
+ORACLE = "oracle"
+
+
+# --------------------------------------------------------------------------- methods
+
+def _iteration_line(case, method, record, scale):
+    return (f"[obstacles] {case.scenario} {case.name} | {method} | iteration {record.iteration}:"
+            f" {'clear' if record.success else 'collision'}, min clearance "
+            f"{scale * record.min_clearance:.4g}, shape rmse {scale * record.shape_rmse:.4g}, "
+            f"{record.wall_time:.2f} s")
+
+
+def _dagger_run(case, model, method, *, max_iter, report, negative, negative_weight=None,
+                dagger_kwargs=None):
+    scale = 1e3 if case.unit == "m" else 1.0
+    executor = case.make_executor()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = dagger(model, case.start, case.goal, executor, max_iter=max_iter,
+                     negative_weight=negative_weight, positives_for_shape=case.positives,
+                     negative=negative,
+                     progress=lambda r: report(_iteration_line(case, method, r, scale)),
+                     **(dagger_kwargs or {}))
+    plans = [shape_of(it.trajectory) for it in res.iterations]
+    first = plans[0]
+    moved = max(float(np.max(np.linalg.norm(p - first, axis=1))) if p.shape == first.shape
+                else float("inf") for p in plans)
+    off = case.required_clearance
+    rows = [dict(iteration=it.iteration, success=it.success,
+                 min_clearance=it.min_clearance - off,
+                 shape_rmse=it.shape_rmse,
+                 shape_outside_span=shape_outside_span(p, case.positives, case.start, case.goal,
+                                                       case.span),
+                 wall_time_s=it.wall_time, negative_weight=it.negative_weight)
+            for it, p in zip(res.iterations, plans)]
+    return dict(cleared=bool(res.success), status=res.status, n_iter=res.n_iter,
+                final_clearance=float(res.iterations[-1].min_clearance) - off, path=plans[-1],
+                wall_time_per_iteration_s=float(np.mean([r["wall_time_s"] for r in rows])),
+                max_move_from_first_plan=moved, iterations=rows)
+
+
+def pndmp_method(case, *, max_iter, report, negative, name, lambda0=False,
+                 model_overrides=None, dagger_kwargs=None):
+    """A PNDMP DAgger run: the case's model (lambda 0 when ``lambda0``) and ``negative``."""
+    lam = 0.0 if lambda0 else case.negative_weight
+    model = case.make_model(lam, **(model_overrides or {}))
+    return _dagger_run(case, model, name, max_iter=max_iter, report=report, negative=negative,
+                       dagger_kwargs=dagger_kwargs)
+
+
+def tlfsd_method(case, *, max_iter, report, name, n_points=200):
+    """TLFSD in the DAgger loop: its failure GMM re-fitted on the loop's negatives."""
+    from .tlfsd import TLFSD
+
+    model = TLFSD(case.n_components, n_points=n_points, random_state=case.tlfsd_seed)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        model.fit(case.positives)
+    return _dagger_run(case, model, name, max_iter=max_iter, report=report,
+                       negative="informative")
+
+
+def oracle_method(case, *, max_iter, report, name, n_points=200):
+    """The coupling-term oracle (:func:`pndmp_experiments.oracle.oracle_avoid`)."""
+    from .oracle import oracle_avoid
+
+    scale = 1e3 if case.unit == "m" else 1.0
+    out = oracle_avoid(case.positives, case.start, case.goal, case.oracle_point,
+                       case.make_executor(), n_points=n_points,
+                       progress=lambda g, o: report(
+                           f"[obstacles] {case.scenario} {case.name} | {name} | gamma {g:.4g}: "
+                           f"{'clear' if o.success else 'collision'}, min clearance "
+                           f"{scale * o.min_clearance:.4g}"))
+    o = out["outcome"]
+    path = out["plan"].position
+    report(f"[obstacles] {case.scenario} {case.name} | {name} | chosen gamma "
+           f"{out['gamma']:.4g}: {'clear' if out['success'] else 'collision'}, min clearance "
+           f"{scale * o.min_clearance:.4g}, {len(out['trials'])} gains in "
+           f"{out['wall_time']:.2f} s")
+    off = case.required_clearance
+    return dict(cleared=out["success"], status="success" if out["success"] else "no_gain",
+                n_iter=1, final_clearance=float(o.min_clearance) - off, path=path,
+                wall_time_per_iteration_s=out["wall_time"], gamma=out["gamma"],
+                n_gains_tried=len(out["trials"]), trials=out["trials"],
+                imitation_rmse=out["imitation_rmse"], max_move_from_first_plan=0.0,
+                iterations=[dict(iteration=1, success=out["success"],
+                                 min_clearance=o.min_clearance - off,
+                                 shape_outside_span=shape_outside_span(
+                                     path, case.positives, case.start, case.goal, case.span),
+                                 wall_time_s=out["wall_time"])])
+
+
+METHODS = {
+    "PNDMP target": functools.partial(pndmp_method, negative="target", name="PNDMP target"),
+    "PNDMP informative": functools.partial(pndmp_method, negative="informative",
+                                           name="PNDMP informative"),
+    "GMR-DMP (lambda=0)": functools.partial(pndmp_method, negative="informative",
+                                            lambda0=True, name="GMR-DMP (lambda=0)"),
+    "TLFSD": functools.partial(tlfsd_method, name="TLFSD"),
+    ORACLE: functools.partial(oracle_method, name=ORACLE),
+}
+"""Method name -> ``callable(case, *, max_iter, report) -> dict`` (table order)."""
+
+
+def _dagger_accepts(negative):
+    """Whether :func:`pndmp_core.dagger.dagger` accepts ``negative=<negative>``."""
+    try:
+        dagger(None, np.zeros(1), np.zeros(1), None, max_iter=1, negative=negative)
+    except ValueError as exc:
+        return "negative" not in str(exc)
+    except Exception:  # noqa: BLE001 - validated, then failed on the dummy model
+        return True
+    return True
+
+
+def available_methods(names=tuple(METHODS)):
+    """``{name: reason}`` of the methods in ``names`` that cannot run here (empty: all can)."""
+    missing = {}
+    for name in names:
+        if name not in METHODS:
+            raise ValueError(f"methods must be among {', '.join(METHODS)}, got {name!r}.")
+        if name == "PNDMP target" and not _dagger_accepts("target"):
+            missing[name] = "dagger does not accept negative='target' in this version"
+    if ORACLE in names:
+        try:
+            from .oracle import _movement_primitives
+            _movement_primitives()
+        except ImportError as exc:
+            missing[ORACLE] = str(exc)
+    return missing
+
+
+# --------------------------------------------------------------------------- the run
+
+def _case_count(scenario, quick):
+    full = {"obstacle2d": 4, "graded2d-inside": 15, "graded2d-outside": 15, "panda-reach": 5,
+            "pillar": 9}
+    small = {"obstacle2d": 1, "graded2d-inside": 2, "graded2d-outside": 2, "panda-reach": 1,
+             "pillar": 1}
+    return (small if quick else full)[scenario]
+
+
+def _label(scenario):
+    return f"{scenario} [mm]" if scenario in ("panda-reach", "pillar") else scenario
+
+
+def run_obstacles(out_dir, seed=0, repeats=None, *, quick=False, scenarios=SCENARIOS,
+                  methods=tuple(METHODS), max_iter=8, n_components_2d=8, plot=True,
+                  progress=None, cases=None):
+    """Run the obstacles benchmark; write ``obstacles.json`` and figures; return the numbers.
+
+    Parameters
+    ----------
+    out_dir : path-like
+    seed : int, default=0
+        Base seed: obstacle2d uses it, the graded suite ``seed + 0..2``, the Panda reach
+        ``seed + 0..4``, the pillar ``seed + 0..2``.
+    repeats : ignored
+    quick : bool, default=False
+        Smallest sizes (:func:`pndmp_experiments.obstacle_suite.build_cases`).
+    scenarios : sequence of str, default=SCENARIOS
+    methods : sequence of str, default=all of METHODS
+        Methods that cannot run here (``available_methods``) are reported, not run.
+    max_iter : int, default=8
+        Rollouts per DAgger run.
+    n_components_2d : int, default=8
+        Mixture components of the 2-D scenarios.
+    plot : bool, default=True
+    progress : callable, optional
+        Progress factory (see ``run_letters``); a line per DAgger iteration is written with
+        the bar's ``write``.
+    cases : dict, optional
+        ``{scenario: iterable of ObstacleCase}`` to run instead of the built ones (tests).
+
+    Returns
+    -------
+    dict
+    """
+    started = time.perf_counter()
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    for s in scenarios:
+        if s not in SCENARIOS:
+            raise ValueError(f"scenarios must be among {', '.join(SCENARIOS)}, got {s!r}.")
+    unavailable = available_methods(methods)
+    run_methods = [m for m in methods if m not in unavailable]
+    total = sum(_case_count(s, quick) for s in scenarios) * max(1, len(run_methods))
+    records, drawings = [], []
+    with Progress(progress, total, "obstacles") as bar:
+        for scenario in scenarios:
+            source = cases[scenario] if cases is not None else build_cases(
+                scenario, seed, quick=quick, n_components_2d=n_components_2d)
+            for case in source:
+                try:
+                    per_method = {}
+                    for name in run_methods:
+                        t0 = time.perf_counter()
+                        out = METHODS[name](case, max_iter=max_iter, report=bar.write)
+                        out["elapsed_s"] = time.perf_counter() - t0
+                        out["shape"] = shape_outside_span(out["path"], case.positives,
+                                                          case.start, case.goal, case.span)
+                        per_method[name] = out
+                        bar.update()
+                finally:
+                    case.close()
+                oracle_shape = per_method[ORACLE]["shape"] if ORACLE in per_method else None
+                for name, out in per_method.items():
+                    ratio = (out["shape"] / oracle_shape
+                             if oracle_shape is not None and oracle_shape > 0 else None)
+                    rec = {k: v for k, v in out.items() if k != "path"}
+                    rec.update(scenario=scenario, case=case.name, method=name,
+                               unit=case.unit, shape_ratio_to_oracle=ratio, meta=case.meta)
+                    records.append(rec)
+                drawings.append((case, {n: o["path"] for n, o in per_method.items()}))
+    table = _table(records, scenarios, run_methods)
+    detail = _detail(records)
+    figures = _plot(out_dir, drawings, records, run_methods) if plot else []
+    notes = [f"{name}: not run ({why})" for name, why in unavailable.items()]
+    oracle_recs = [r for r in records if r["method"] == ORACLE]
+    if oracle_recs:
+        notes.append("oracle gains (gamma) chosen: " + ", ".join(
+            f"{r['scenario']} {r['case']}: {r['gamma']:.3g}" for r in oracle_recs))
+    result = dict(seed=seed, quick=quick, max_iter=max_iter, scenarios=list(scenarios),
+                  methods=list(methods), methods_run=run_methods,
+                  methods_unavailable=unavailable, n_components_2d=n_components_2d,
+                  graded_fractions=list(GRADED_FRACTIONS), pillar_depths_m=list(PILLAR_DEPTHS),
+                  records=records, table=table, detail=detail, notes=notes, figures=figures)
+    return write_result(out_dir, "obstacles", result, started)
+
+
+def _scaled(rec, key):
+    v = rec[key]
+    if v is None:
+        return None
+    return 1e3 * v if rec["unit"] == "m" else v
+
+
+def _table(records, scenarios, methods):
+    rows = []
+    for scenario in scenarios:
+        for name in methods:
+            recs = [r for r in records if r["scenario"] == scenario and r["method"] == name]
+            if not recs:
+                continue
+            cleared = [r for r in recs if r["cleared"]]
+            ratios = [r["shape_ratio_to_oracle"] for r in recs
+                      if r["shape_ratio_to_oracle"] is not None]
+            rows.append([_label(scenario), name, f"{len(cleared)}/{len(recs)}",
+                         summary([r["n_iter"] for r in cleared])["mean"],
+                         summary([_scaled(r, "final_clearance") for r in recs])["mean"],
+                         summary([_scaled(r, "shape") for r in recs])["mean"],
+                         float(np.median(ratios)) if ratios else None,
+                         summary([r["wall_time_per_iteration_s"] for r in recs])["mean"]])
+    return dict(columns=["scenario", "method", "cleared", "iterations (cleared)",
+                         "final clearance", "shape RMSE", "shape / oracle (median)",
+                         "s / iteration"], rows=rows)
+
+
+def _detail(records):
+    return dict(columns=["scenario", "case", "method", "cleared", "iterations",
+                         "final clearance", "shape RMSE", "shape / oracle", "s / iteration"],
+                rows=[[_label(r["scenario"]), r["case"], r["method"], r["cleared"], r["n_iter"],
+                       _scaled(r, "final_clearance"), _scaled(r, "shape"),
+                       r["shape_ratio_to_oracle"], r["wall_time_per_iteration_s"]]
+                      for r in records])
+
+
+# --------------------------------------------------------------------------- figures
+
+_COLORS = {"PNDMP target": "tab:green", "PNDMP informative": "tab:blue",
+           "GMR-DMP (lambda=0)": "tab:orange", "TLFSD": "tab:purple", ORACLE: "k"}
+
+
+def _draw_case(ax, plt, case, paths, methods):
+    view = case.shape.get("view", [0, 1])
+    scale = 1e3 if case.unit == "m" else 1.0
+    i, j = view
+    for _, p in case.positives:
+        ax.plot(scale * p[:, i], scale * p[:, j], color="0.8", lw=0.7)
+    if case.shape["kind"] == "circle":
+        ax.add_patch(plt.Circle(case.shape["center"], case.shape["radius"], color="tab:red",
+                                alpha=0.35))
+    else:
+        lo, hi = np.asarray(case.shape["lo"]), np.asarray(case.shape["hi"])
+        ax.add_patch(plt.Rectangle((scale * lo[i], scale * lo[j]), scale * (hi[i] - lo[i]),
+                                   scale * (hi[j] - lo[j]), color="tab:red", alpha=0.35))
+    for name in methods:
+        if name in paths:
+            p = paths[name]
+            ax.plot(scale * p[:, i], scale * p[:, j], color=_COLORS.get(name, "tab:gray"),
+                    lw=1.1, label=name)
+    ax.set_title(f"{case.scenario}\n{case.name}", fontsize=7)
+    ax.tick_params(labelsize=6)
+    if case.shape["kind"] == "circle":
+        ax.set_aspect("equal")
+
+
+def _grid_figure(plt, panels, methods, out_dir, filename, n_cols=5):
+    n_rows = int(np.ceil(len(panels) / n_cols))
+    fig, axes = plt.subplots(n_rows, n_cols, figsize=(3.0 * n_cols, 2.3 * n_rows),
+                             squeeze=False)
+    for k, (case, paths) in enumerate(panels):
+        _draw_case(axes[k // n_cols][k % n_cols], plt, case, paths, methods)
+    for k in range(len(panels), n_rows * n_cols):
+        axes[k // n_cols][k % n_cols].axis("off")
+    axes[0][0].legend(fontsize=6, loc="lower left")
+    return save_figure(fig, out_dir, filename)
+
+
+def _plot(out_dir, drawings, records, methods):
+    plt = pyplot()
+    if plt is None or not drawings:
+        return []
+    figures = []
+    two_d = [d for d in drawings if d[0].unit != "m"]
+    first_seed = {}
+    for case, paths in two_d:       # obstacle2d, and the graded suite's first seed
+        key = case.scenario
+        seed = case.meta.get("seed")
+        first_seed.setdefault(key, seed)
+    panels = [d for d in two_d if d[0].meta.get("seed") == first_seed[d[0].scenario]]
+    if panels:
+        figures.append(_grid_figure(plt, panels, methods, out_dir, "obstacles_2d.png"))
+    three_d = [d for d in drawings if d[0].unit == "m"]
+    if three_d:
+        figures.append(_grid_figure(plt, three_d, methods, out_dir, "obstacles_3d.png"))
+    graded = [r for r in records if r["scenario"].startswith("graded2d-")]
+    if graded:
+        fig, axes = plt.subplots(1, 2, figsize=(10, 3.2))
+        for side, ax in zip(("inside", "outside"), axes):
+            for name in methods:
+                recs = [r for r in graded if r["method"] == name
+                        and r["meta"].get("side") == side]
+                fr = sorted({r["meta"]["depth_fraction"] for r in recs})
+                if not fr:
+                    continue
+                rate = [np.mean([r["cleared"] for r in recs
+                                 if r["meta"]["depth_fraction"] == f]) for f in fr]
+                ax.plot(fr, rate, "o-", color=_COLORS.get(name, "tab:gray"), label=name)
+            ax.set_xlabel("penetration of the lambda = 0 plan / demonstrations' spread")
+            ax.set_ylabel("fraction cleared")
+            ax.set_title(f"graded 2-D suite, obstacle {side} the arcs", fontsize=9)
+            ax.set_ylim(-0.05, 1.05)
+        axes[0].legend(fontsize=7)
+        figures.append(save_figure(fig, out_dir, "obstacles_graded.png"))
+    return figures

@@ -1,0 +1,160 @@
+"""Tests of the obstacles benchmark (``pndmp experiment obstacles``) at its smallest sizes."""
+import json
+import sys
+
+import numpy as np
+import pytest
+
+from pndmp_experiments.obstacle_suite import (GRADED_FRACTIONS, build_cases, graded_positives,
+                                              outside_span_mask, place_circle,
+                                              shape_outside_span)
+from pndmp_experiments._common import shape_of
+from pndmp_experiments.obstacle2d import GOAL, START
+from pndmp_experiments.obstacles import METHODS, ORACLE, available_methods, run_obstacles
+
+pytest.importorskip("movement_primitives", reason="the oracle needs the 'bench' extra")
+
+SCENARIOS = ("obstacle2d", "graded2d-inside")
+MAX_ITER = 2
+
+
+class Plan:
+    """A trajectory-like plan of positions (n, 2) over 2 s."""
+
+    def __init__(self, position):
+        self.position = position
+        self.t = np.linspace(0.0, 2.0, len(position))
+
+
+class _Lines:
+    """A progress factory whose bars collect the written lines."""
+
+    def __init__(self):
+        self.lines = []
+
+    def __call__(self, total, desc):
+        sink = self
+
+        class Bar:
+            def update(self, n=1):
+                pass
+
+            def write(self, message, file=None):
+                sink.lines.append(message)
+
+            def close(self):
+                pass
+
+        return Bar()
+
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    out = tmp_path_factory.mktemp("obstacles")
+    lines = _Lines()
+    result = run_obstacles(out, seed=0, quick=True, scenarios=SCENARIOS, max_iter=MAX_ITER,
+                           n_components_2d=4, plot=True, progress=lines)
+    return out, result, lines.lines
+
+
+def test_table_has_one_row_per_scenario_and_method_that_ran(quick):
+    _, result, _ = quick
+    ran = result["methods_run"]
+    assert set(ran) == set(METHODS) - set(result["methods_unavailable"])
+    assert ORACLE in ran and "GMR-DMP (lambda=0)" in ran and "TLFSD" in ran
+    assert [(r[0], r[1]) for r in result["table"]["rows"]] == [
+        (s, m) for s in SCENARIOS for m in ran]
+    n_cases = {"obstacle2d": 1, "graded2d-inside": 2}
+    for row in result["table"]["rows"]:
+        cleared, total = map(int, row[2].split("/"))
+        assert total == n_cases[row[0]] and 0 <= cleared <= total
+    assert len(result["detail"]["rows"]) == sum(n_cases.values()) * len(ran)
+    assert {r["method"] for r in result["records"]} == set(ran)
+    for r in result["records"]:
+        assert 1 <= r["n_iter"] <= MAX_ITER
+        assert r["cleared"] == (r["final_clearance"] >= 0)
+        assert r["cleared"] == (r["status"] == "success")
+
+
+def test_the_oracle_clears_its_own_circle_case_with_the_smallest_gain_tried(quick):
+    _, result, _ = quick
+    for r in (r for r in result["records"] if r["method"] == ORACLE):
+        assert r["cleared"], r["case"]
+        assert r["shape_ratio_to_oracle"] == pytest.approx(1.0)
+        # the rule: every smaller gain it tried collided
+        assert all(not ok for g, _, ok in r["trials"] if g < r["gamma"])
+        assert any(ok for g, _, ok in r["trials"] if g == r["gamma"])
+        assert r["imitation_rmse"] < 0.01 * np.linalg.norm(GOAL - START)
+
+
+def test_lambda0_does_not_move_and_starts_at_the_calibrated_depth(quick):
+    _, result, _ = quick
+    for r in (r for r in result["records"] if r["method"] == "GMR-DMP (lambda=0)"):
+        assert r["n_iter"] == MAX_ITER and not r["cleared"]
+        assert r["max_move_from_first_plan"] < 1e-9
+        if r["scenario"] == "graded2d-inside":
+            # the circle was placed so that the lambda = 0 plan penetrates it by ``depth``
+            assert r["iterations"][0]["min_clearance"] == pytest.approx(-r["meta"]["depth"],
+                                                                        abs=1e-6)
+
+
+def test_one_progress_line_per_dagger_iteration(quick):
+    _, result, lines = quick
+    for method in ("PNDMP informative", "TLFSD", "GMR-DMP (lambda=0)"):
+        n = sum(r["n_iter"] for r in result["records"] if r["method"] == method)
+        assert sum(f"| {method} | iteration" in ln for ln in lines) == n
+
+
+def test_json_round_trips_and_figures_exist(quick):
+    out, result, _ = quick
+    loaded = json.loads((out / "obstacles.json").read_text())
+    assert json.dumps(loaded, sort_keys=True) == json.dumps(result, sort_keys=True)
+    assert "obstacles_2d.png" in result["figures"]
+    for fig in result["figures"]:
+        assert (out / fig).stat().st_size > 0
+
+
+def test_shape_metric_ignores_exactly_the_obstacles_span():
+    positives = graded_positives(0)
+    span = (4.0, 6.0)
+    for _, p in positives:
+        assert shape_outside_span(p, positives, START, GOAL, span) == 0.0
+    p = positives[3][1].copy()
+    inside = ~outside_span_mask(p, START, GOAL, span)
+    assert 0 < inside.sum() < len(p)
+    bumped = p.copy()
+    bumped[inside, 1] += 1.0           # a change inside the span costs nothing
+    assert shape_outside_span(bumped, positives, START, GOAL, span) == 0.0
+    shifted = p.copy()
+    shifted[~inside, 1] += 0.5         # outside it, the RMSE over the outside samples
+    expected = min(np.sqrt(np.mean(np.sum((shifted[~inside] - q[~inside]) ** 2, axis=1)))
+                   for _, q in positives)
+    assert shape_outside_span(shifted, positives, START, GOAL, span) == pytest.approx(expected)
+    assert expected > 0
+
+
+def test_graded_cases_penetrate_by_the_declared_depths():
+    cases = list(build_cases("graded2d-outside", 0, quick=True, n_components_2d=4))
+    assert [c.meta["depth_fraction"] for c in cases] == [GRADED_FRACTIONS[0],
+                                                         GRADED_FRACTIONS[-1]]
+    plan = shape_of(cases[0].make_model(0.0).generate(START, GOAL))
+    for c in cases:
+        assert c.meta["side"] == "outside"
+        assert c.meta["center"][1] > np.interp(5.0, plan[:, 0], plan[:, 1])   # above the plan
+        assert c.meta["depth"] == pytest.approx(c.meta["depth_fraction"] * c.meta["spread"])
+        outcome = c.make_executor().execute(Plan(plan))
+        assert outcome.min_clearance == pytest.approx(-c.meta["depth"], abs=1e-6)
+    assert cases[-1].meta["depth"] > cases[-1].meta["spread"]       # beyond the spread
+    with pytest.raises(RuntimeError, match="must converge"):
+        place_circle(np.column_stack([np.linspace(0, 10, 50), np.zeros(50)]), 5.0, 1.0, 0.5,
+                     "inside", max_steps=0)
+
+
+def test_unknown_names_and_a_missing_extra_are_clear_errors(tmp_path, monkeypatch):
+    with pytest.raises(ValueError, match="scenarios must be among obstacle2d"):
+        run_obstacles(tmp_path, scenarios=("nope",))
+    with pytest.raises(ValueError, match="methods must be among"):
+        available_methods(("nope",))
+    monkeypatch.setitem(sys.modules, "movement_primitives", None)
+    monkeypatch.setitem(sys.modules, "movement_primitives.dmp", None)
+    assert "'bench' extra" in available_methods((ORACLE,))[ORACLE]
