@@ -9,7 +9,7 @@
 | pndmp_ros         | pndmp_core, pndmp_perception, numpy, scipy; node modules also   |
 |                   | rclpy, ROS message packages and pndmp_sim_bridge                |
 | pndmp_experiments | pndmp_core, pndmp_sim_bridge, pndmp_perception, numpy, scipy,   |
-|                   | matplotlib, tqdm                                                |
+|                   | matplotlib, tqdm, movement_primitives (optional, lazily)        |
 | pndmp_cli         | all of the above (and rosbags, tqdm)                            |
 
 ROS-free modules of pndmp_ros: ``_logic/``, ``conversions.py``, ``store.py``, ``validation.py``.
@@ -35,7 +35,7 @@ ALLOWED = {
                                    "pybullet_data", "pybullet_utils", "matplotlib", "cv2"},
     "pndmp_ros": NUMERIC | {"pndmp_core", "pndmp_perception"},
     "pndmp_experiments": NUMERIC | {"pndmp_core", "pndmp_sim_bridge", "pndmp_perception",
-                                    "matplotlib", "tqdm"},
+                                    "matplotlib", "tqdm", "movement_primitives"},
     "pndmp_cli": NUMERIC | set(OURS) | {"rosbags", "tqdm", "matplotlib"},
 }
 ROS_FREE = ("pndmp_ros/_logic/", "pndmp_ros/conversions.py", "pndmp_ros/store.py",
