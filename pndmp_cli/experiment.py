@@ -31,7 +31,8 @@ def add_arguments(parser, cli_name="experiment"):
                         help="2D letters folder (default: $PNDMP_LETTERS_DIR or "
                              "../shared/data/2Dletters beside the repository)")
     parser.add_argument("--jobs", type=int, default=1,
-                        help="worker processes for letters and iterations (default: 1)")
+                        help="worker processes for letters, iterations and obstacles "
+                             "(default: 1)")
     parser.add_argument("--quick", action="store_true",
                         help="obstacles: smallest sizes (one case per scenario, or two)")
     parser.add_argument("--scenarios", default=None,
@@ -90,7 +91,7 @@ def main(args) -> int:
         kwargs["repeats"] = args.repeats
     if name in ("letters", "iterations", "extrapolation", "baseline", "all"):
         kwargs["data_dir"] = args.data_dir
-    if name in ("letters", "iterations", "all"):
+    if name in ("letters", "iterations", "obstacles", "all"):
         kwargs["n_jobs"] = args.jobs
     if name == "obstacles":
         kwargs["quick"] = args.quick

@@ -36,7 +36,8 @@ from .obstacle2d import START as START_2D
 from .obstacle2d import VARIANTS, obstacle_task
 
 __all__ = ["GRADED_FRACTIONS", "PILLAR_DEPTHS", "SCENARIOS", "ObstacleCase",
-           "graded_positives", "outside_span_mask", "shape_outside_span", "build_cases"]
+           "graded_positives", "outside_span_mask", "shape_outside_span", "case_specs",
+           "build_case", "build_cases"]
 
 SCENARIOS = ("obstacle2d", "graded2d-inside", "graded2d-outside", "panda-reach", "pillar")
 """Scenario names, in table order."""
@@ -358,26 +359,45 @@ def pillar_cases(seeds, *, depths=PILLAR_DEPTHS):
                 close=scene.close, tlfsd_seed=0)
 
 
-def build_cases(scenario, seed=0, *, quick=False, n_components_2d=8):
-    """The cases of one scenario (a generator: 3-D scenes are built one at a time).
+def case_specs(scenario, seed=0, *, quick=False):
+    """Picklable specs of a scenario's cases (``build_case(spec)`` builds one), in order.
 
     Seeds: ``obstacle2d`` uses ``seed``; the graded suite ``seed + (0, 1, 2)``; the Panda
     reach ``seed + (0, ..., 4)``; the pillar ``seed + (0, 1, 2)``. ``quick``: the first
     obstacle2d case, one graded seed at the smallest and largest depth, one reach seed, one
     pillar case at 3 mm.
     """
+    n_seeds = 1 if quick else None
     if scenario == "obstacle2d":
-        return obstacle2d_cases(seed, cases=OBSTACLE2D_CASES[:1] if quick else OBSTACLE2D_CASES,
-                                n_components=n_components_2d)
+        return [(scenario, seed, k) for k in range(1 if quick else len(OBSTACLE2D_CASES))]
     if scenario.startswith("graded2d-"):
-        side = scenario.split("-", 1)[1]
-        seeds = [seed] if quick else [seed + k for k in range(3)]
         fractions = (GRADED_FRACTIONS[0], GRADED_FRACTIONS[-1]) if quick else GRADED_FRACTIONS
-        return graded_cases(seeds, fractions=fractions, sides=(side,),
-                            n_components=n_components_2d)
+        return [(scenario, seed + k, f) for k in range(n_seeds or 3) for f in fractions]
     if scenario == "panda-reach":
-        return panda_reach_cases([seed] if quick else [seed + k for k in range(5)])
+        return [(scenario, seed + k, None) for k in range(n_seeds or 5)]
     if scenario == "pillar":
-        return pillar_cases([seed] if quick else [seed + k for k in range(3)],
-                            depths=PILLAR_DEPTHS[:1] if quick else PILLAR_DEPTHS)
+        depths = PILLAR_DEPTHS[:1] if quick else PILLAR_DEPTHS
+        return [(scenario, seed + k, d) for k in range(n_seeds or 3) for d in depths]
     raise ValueError(f"scenario must be one of {', '.join(SCENARIOS)}, got {scenario!r}.")
+
+
+def build_case(spec, *, n_components_2d=8):
+    """The :class:`ObstacleCase` of a spec from :func:`case_specs` (close it when done)."""
+    scenario, seed, param = spec
+    if scenario == "obstacle2d":
+        return next(obstacle2d_cases(seed, cases=OBSTACLE2D_CASES[param:param + 1],
+                                     n_components=n_components_2d))
+    if scenario.startswith("graded2d-"):
+        return next(graded_cases([seed], fractions=(param,), sides=(scenario.split("-")[1],),
+                                 n_components=n_components_2d))
+    if scenario == "panda-reach":
+        return next(panda_reach_cases([seed]))
+    if scenario == "pillar":
+        return next(pillar_cases([seed], depths=(param,)))
+    raise ValueError(f"scenario must be one of {', '.join(SCENARIOS)}, got {scenario!r}.")
+
+
+def build_cases(scenario, seed=0, *, quick=False, n_components_2d=8):
+    """The cases of one scenario, built one at a time (a generator; close each one)."""
+    for spec in case_specs(scenario, seed, quick=quick):
+        yield build_case(spec, n_components_2d=n_components_2d)

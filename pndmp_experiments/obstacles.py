@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import functools
 import logging
+import sys
 import time
 import warnings
 from pathlib import Path
@@ -38,11 +39,12 @@ import numpy as np
 
 from pndmp_core.dagger import dagger
 
-from ._common import Progress, pyplot, save_figure, shape_of, summary, write_result
-from .obstacle_suite import (GRADED_FRACTIONS, PILLAR_DEPTHS, SCENARIOS, build_cases,
-                             shape_outside_span)
+from ._common import (Progress, parallel_map, pyplot, save_figure, shape_of, summary,
+                      write_result)
+from .obstacle_suite import (GRADED_FRACTIONS, PILLAR_DEPTHS, SCENARIOS, build_case,
+                             case_specs, shape_outside_span)
 
-__all__ = ["METHODS", "ORACLE", "available_methods", "run_obstacles"]
+__all__ = ["METHODS", "ORACLE", "available_methods", "run_case", "run_obstacles"]
 
 logger = logging.getLogger(__name__)
 
@@ -180,21 +182,56 @@ def available_methods(names=tuple(METHODS)):
 
 # --------------------------------------------------------------------------- the run
 
-def _case_count(scenario, quick):
-    full = {"obstacle2d": 4, "graded2d-inside": 15, "graded2d-outside": 15, "panda-reach": 5,
-            "pillar": 9}
-    small = {"obstacle2d": 1, "graded2d-inside": 2, "graded2d-outside": 2, "panda-reach": 1,
-             "pillar": 1}
-    return (small if quick else full)[scenario]
+def _stderr_line(message):
+    print(message, file=sys.stderr, flush=True)
 
 
-def _label(scenario):
-    return f"{scenario} [mm]" if scenario in ("panda-reach", "pillar") else scenario
+def run_case(spec, methods, max_iter=8, n_components_2d=8, report=None):
+    """Build one case (``obstacle_suite.case_spec``), run ``methods`` on it, close it.
+
+    Returns
+    -------
+    records : list of dict
+        One per method (JSON-able, with ``shape`` and ``shape_ratio_to_oracle``).
+    drawing : dict
+        The case's geometry, positives and each method's final path (for the figures).
+    """
+    report = report or (lambda message: None)
+    case = build_case(spec, n_components_2d=n_components_2d)
+    per_method = {}
+    try:
+        for name in methods:
+            t0 = time.perf_counter()
+            out = METHODS[name](case, max_iter=max_iter, report=report)
+            out["elapsed_s"] = time.perf_counter() - t0
+            out["shape"] = shape_outside_span(out["path"], case.positives, case.start,
+                                              case.goal, case.span)
+            per_method[name] = out
+    finally:
+        case.close()
+    oracle_shape = per_method[ORACLE]["shape"] if ORACLE in per_method else None
+    records = []
+    for name, out in per_method.items():
+        ratio = (out["shape"] / oracle_shape
+                 if oracle_shape is not None and oracle_shape > 0 else None)
+        rec = {k: v for k, v in out.items() if k != "path"}
+        rec.update(scenario=case.scenario, case=case.name, method=name, unit=case.unit,
+                   shape_ratio_to_oracle=ratio, meta=case.meta)
+        records.append(rec)
+    drawing = dict(scenario=case.scenario, name=case.name, unit=case.unit, meta=case.meta,
+                   shape=case.shape, positives=[np.asarray(p) for _, p in case.positives],
+                   paths={n: o["path"] for n, o in per_method.items()})
+    return records, drawing
+
+
+def _run_case_job(spec, methods, max_iter, n_components_2d, lines):
+    return run_case(spec, methods, max_iter, n_components_2d,
+                    report=_stderr_line if lines else None)
 
 
 def run_obstacles(out_dir, seed=0, repeats=None, *, quick=False, scenarios=SCENARIOS,
                   methods=tuple(METHODS), max_iter=8, n_components_2d=8, plot=True,
-                  progress=None, cases=None):
+                  progress=None, n_jobs=1):
     """Run the obstacles benchmark; write ``obstacles.json`` and figures; return the numbers.
 
     Parameters
@@ -205,7 +242,7 @@ def run_obstacles(out_dir, seed=0, repeats=None, *, quick=False, scenarios=SCENA
         ``seed + 0..4``, the pillar ``seed + 0..2``.
     repeats : ignored
     quick : bool, default=False
-        Smallest sizes (:func:`pndmp_experiments.obstacle_suite.build_cases`).
+        Smallest sizes (:func:`pndmp_experiments.obstacle_suite.case_specs`).
     scenarios : sequence of str, default=SCENARIOS
     methods : sequence of str, default=all of METHODS
         Methods that cannot run here (``available_methods``) are reported, not run.
@@ -215,10 +252,10 @@ def run_obstacles(out_dir, seed=0, repeats=None, *, quick=False, scenarios=SCENA
         Mixture components of the 2-D scenarios.
     plot : bool, default=True
     progress : callable, optional
-        Progress factory (see ``run_letters``); a line per DAgger iteration is written with
-        the bar's ``write``.
-    cases : dict, optional
-        ``{scenario: iterable of ObstacleCase}`` to run instead of the built ones (tests).
+        Progress factory (see ``run_letters``); one line per DAgger iteration (and per gain
+        the oracle tries) goes to stderr, with the bar's ``write`` in this process.
+    n_jobs : int, default=1
+        Worker processes, one case per job (the numbers do not depend on it).
 
     Returns
     -------
@@ -232,34 +269,20 @@ def run_obstacles(out_dir, seed=0, repeats=None, *, quick=False, scenarios=SCENA
             raise ValueError(f"scenarios must be among {', '.join(SCENARIOS)}, got {s!r}.")
     unavailable = available_methods(methods)
     run_methods = [m for m in methods if m not in unavailable]
-    total = sum(_case_count(s, quick) for s in scenarios) * max(1, len(run_methods))
-    records, drawings = [], []
-    with Progress(progress, total, "obstacles") as bar:
-        for scenario in scenarios:
-            source = cases[scenario] if cases is not None else build_cases(
-                scenario, seed, quick=quick, n_components_2d=n_components_2d)
-            for case in source:
-                try:
-                    per_method = {}
-                    for name in run_methods:
-                        t0 = time.perf_counter()
-                        out = METHODS[name](case, max_iter=max_iter, report=bar.write)
-                        out["elapsed_s"] = time.perf_counter() - t0
-                        out["shape"] = shape_outside_span(out["path"], case.positives,
-                                                          case.start, case.goal, case.span)
-                        per_method[name] = out
-                        bar.update()
-                finally:
-                    case.close()
-                oracle_shape = per_method[ORACLE]["shape"] if ORACLE in per_method else None
-                for name, out in per_method.items():
-                    ratio = (out["shape"] / oracle_shape
-                             if oracle_shape is not None and oracle_shape > 0 else None)
-                    rec = {k: v for k, v in out.items() if k != "path"}
-                    rec.update(scenario=scenario, case=case.name, method=name,
-                               unit=case.unit, shape_ratio_to_oracle=ratio, meta=case.meta)
-                    records.append(rec)
-                drawings.append((case, {n: o["path"] for n, o in per_method.items()}))
+    specs = [spec for s in scenarios for spec in case_specs(s, seed, quick=quick)]
+    with Progress(progress, len(specs), "obstacles") as bar:
+        if n_jobs is None or n_jobs <= 1:
+            results = []
+            for spec in specs:
+                results.append(run_case(spec, run_methods, max_iter, n_components_2d,
+                                        report=bar.write))
+                bar.update()
+        else:
+            jobs = [(spec, run_methods, max_iter, n_components_2d, progress is not None)
+                    for spec in specs]
+            results = parallel_map(_run_case_job, jobs, n_jobs=n_jobs, bar=bar)
+    records = [r for recs, _ in results for r in recs]
+    drawings = [d for _, d in results]
     table = _table(records, scenarios, run_methods)
     detail = _detail(records)
     figures = _plot(out_dir, drawings, records, run_methods) if plot else []
@@ -274,6 +297,10 @@ def run_obstacles(out_dir, seed=0, repeats=None, *, quick=False, scenarios=SCENA
                   graded_fractions=list(GRADED_FRACTIONS), pillar_depths_m=list(PILLAR_DEPTHS),
                   records=records, table=table, detail=detail, notes=notes, figures=figures)
     return write_result(out_dir, "obstacles", result, started)
+
+
+def _label(scenario):
+    return f"{scenario} [mm]" if scenario in ("panda-reach", "pillar") else scenario
 
 
 def _scaled(rec, key):
@@ -319,27 +346,26 @@ _COLORS = {"PNDMP target": "tab:green", "PNDMP informative": "tab:blue",
            "GMR-DMP (lambda=0)": "tab:orange", "TLFSD": "tab:purple", ORACLE: "k"}
 
 
-def _draw_case(ax, plt, case, paths, methods):
-    view = case.shape.get("view", [0, 1])
-    scale = 1e3 if case.unit == "m" else 1.0
-    i, j = view
-    for _, p in case.positives:
+def _draw_case(ax, plt, d, methods):
+    shape = d["shape"]
+    i, j = shape.get("view", [0, 1])
+    scale = 1e3 if d["unit"] == "m" else 1.0
+    for p in d["positives"]:
         ax.plot(scale * p[:, i], scale * p[:, j], color="0.8", lw=0.7)
-    if case.shape["kind"] == "circle":
-        ax.add_patch(plt.Circle(case.shape["center"], case.shape["radius"], color="tab:red",
-                                alpha=0.35))
+    if shape["kind"] == "circle":
+        ax.add_patch(plt.Circle(shape["center"], shape["radius"], color="tab:red", alpha=0.35))
     else:
-        lo, hi = np.asarray(case.shape["lo"]), np.asarray(case.shape["hi"])
+        lo, hi = np.asarray(shape["lo"]), np.asarray(shape["hi"])
         ax.add_patch(plt.Rectangle((scale * lo[i], scale * lo[j]), scale * (hi[i] - lo[i]),
                                    scale * (hi[j] - lo[j]), color="tab:red", alpha=0.35))
     for name in methods:
-        if name in paths:
-            p = paths[name]
+        if name in d["paths"]:
+            p = d["paths"][name]
             ax.plot(scale * p[:, i], scale * p[:, j], color=_COLORS.get(name, "tab:gray"),
                     lw=1.1, label=name)
-    ax.set_title(f"{case.scenario}\n{case.name}", fontsize=7)
+    ax.set_title(f"{d['scenario']}\n{d['name']}", fontsize=7)
     ax.tick_params(labelsize=6)
-    if case.shape["kind"] == "circle":
+    if shape["kind"] == "circle":
         ax.set_aspect("equal")
 
 
@@ -347,8 +373,8 @@ def _grid_figure(plt, panels, methods, out_dir, filename, n_cols=5):
     n_rows = int(np.ceil(len(panels) / n_cols))
     fig, axes = plt.subplots(n_rows, n_cols, figsize=(3.0 * n_cols, 2.3 * n_rows),
                              squeeze=False)
-    for k, (case, paths) in enumerate(panels):
-        _draw_case(axes[k // n_cols][k % n_cols], plt, case, paths, methods)
+    for k, d in enumerate(panels):
+        _draw_case(axes[k // n_cols][k % n_cols], plt, d, methods)
     for k in range(len(panels), n_rows * n_cols):
         axes[k // n_cols][k % n_cols].axis("off")
     axes[0][0].legend(fontsize=6, loc="lower left")
@@ -360,16 +386,14 @@ def _plot(out_dir, drawings, records, methods):
     if plt is None or not drawings:
         return []
     figures = []
-    two_d = [d for d in drawings if d[0].unit != "m"]
+    two_d = [d for d in drawings if d["unit"] != "m"]
     first_seed = {}
-    for case, paths in two_d:       # obstacle2d, and the graded suite's first seed
-        key = case.scenario
-        seed = case.meta.get("seed")
-        first_seed.setdefault(key, seed)
-    panels = [d for d in two_d if d[0].meta.get("seed") == first_seed[d[0].scenario]]
+    for d in two_d:       # obstacle2d, and the graded suite's first seed
+        first_seed.setdefault(d["scenario"], d["meta"].get("seed"))
+    panels = [d for d in two_d if d["meta"].get("seed") == first_seed[d["scenario"]]]
     if panels:
         figures.append(_grid_figure(plt, panels, methods, out_dir, "obstacles_2d.png"))
-    three_d = [d for d in drawings if d[0].unit == "m"]
+    three_d = [d for d in drawings if d["unit"] == "m"]
     if three_d:
         figures.append(_grid_figure(plt, three_d, methods, out_dir, "obstacles_3d.png"))
     graded = [r for r in records if r["scenario"].startswith("graded2d-")]

@@ -158,3 +158,18 @@ def test_unknown_names_and_a_missing_extra_are_clear_errors(tmp_path, monkeypatc
     monkeypatch.setitem(sys.modules, "movement_primitives", None)
     monkeypatch.setitem(sys.modules, "movement_primitives.dmp", None)
     assert "'bench' extra" in available_methods((ORACLE,))[ORACLE]
+
+
+def test_cli_runs_the_benchmark_and_prints_its_table(tmp_path, capsys):
+    from pndmp_cli import main
+
+    out = tmp_path / "obs"
+    assert main(["experiment", "obstacles", "--quick", "--scenarios", "obstacle2d",
+                 "--methods", "oracle", "--no-plot", "--out", str(out)]) == 0
+    stdout = capsys.readouterr().out
+    assert stdout.startswith("== obstacles")
+    assert "obstacle2d  oracle      1/1" in stdout
+    data = json.loads((out / "obstacles.json").read_text())
+    assert data["quick"] and data["methods_run"] == ["oracle"]
+    assert main(["experiment", "continuity", "--quick", "--out", str(tmp_path / "c")]) == 1
+    assert "apply to obstacles only" in capsys.readouterr().err
