@@ -173,3 +173,15 @@ def test_cli_runs_the_benchmark_and_prints_its_table(tmp_path, capsys):
     assert data["quick"] and data["methods_run"] == ["oracle"]
     assert main(["experiment", "continuity", "--quick", "--out", str(tmp_path / "c")]) == 1
     assert "apply to obstacles only" in capsys.readouterr().err
+
+
+def test_worker_processes_give_the_same_numbers(tmp_path, quick):
+    _, serial, _ = quick
+    result = run_obstacles(tmp_path, quick=True, scenarios=("graded2d-inside",),
+                           methods=(ORACLE,), n_components_2d=4, plot=False, n_jobs=2)
+    direct = [r for r in serial["records"]
+              if r["method"] == ORACLE and r["scenario"] == "graded2d-inside"]
+    assert [r["case"] for r in result["records"]] == [r["case"] for r in direct]
+    for a, b in zip(result["records"], direct):
+        assert a["gamma"] == b["gamma"] and a["shape"] == b["shape"]
+        assert a["final_clearance"] == b["final_clearance"]
