@@ -8,9 +8,11 @@ pillar at 3, 8 and 15 mm (seeds 0-2), through the PandaExecutor (no ROS).
 
 Methods (:data:`METHODS`, a table of callables), each given at most ``max_iter`` rollouts:
 
-- ``PNDMP target``: ``dagger(..., negative="target")`` (the new loop of spec 7; reported as
-  unavailable while ``dagger`` does not accept the option);
-- ``PNDMP informative``: ``dagger(..., negative="informative")`` (informative negatives);
+- ``PNDMP target``: ``dagger(..., negative="target")`` (the converging loop of spec 7 with its
+  line-search guard, dagger's defaults) on the scenario's model with
+  :data:`TARGET_MODEL_SETTINGS` (reported as unavailable where ``dagger`` lacks the option);
+- ``PNDMP informative``: ``dagger(..., negative="informative")`` (informative negatives) on the
+  scenario's model as it stands (library defaults plus the scenario's settings);
 - ``GMR-DMP (lambda=0)``: the same loop on a PNDMP with ``negative_weight=0``;
 - ``TLFSD``: :class:`pndmp_experiments.tlfsd.TLFSD` in the same loop, its failure GMM re-fitted
   on the failed rollouts' informative negatives every iteration (as the baseline experiment);
@@ -44,7 +46,8 @@ from ._common import (Progress, parallel_map, pyplot, save_figure, shape_of, sum
 from .obstacle_suite import (GRADED_FRACTIONS, PILLAR_DEPTHS, SCENARIOS, build_case,
                              case_specs, shape_outside_span)
 
-__all__ = ["METHODS", "ORACLE", "available_methods", "run_case", "run_obstacles"]
+__all__ = ["METHODS", "ORACLE", "TARGET_MODEL_SETTINGS", "available_methods", "run_case",
+           "run_obstacles"]
 
 logger = logging.getLogger(__name__)
 
@@ -140,8 +143,14 @@ def oracle_method(case, *, max_iter, report, name, n_points=200):
                                  wall_time_s=out["wall_time"])])
 
 
+TARGET_MODEL_SETTINGS = dict(trust_region=None, negative_covariance="positive_scatter",
+                             init="phase_bins")
+"""PNDMP settings of the target loop on top of each scenario's (spec 7: no trust region, the
+positives' scatter about the signed mean, phase-binned initialisation)."""
+
 METHODS = {
-    "PNDMP target": functools.partial(pndmp_method, negative="target", name="PNDMP target"),
+    "PNDMP target": functools.partial(pndmp_method, negative="target", name="PNDMP target",
+                                      model_overrides=TARGET_MODEL_SETTINGS),
     "PNDMP informative": functools.partial(pndmp_method, negative="informative",
                                            name="PNDMP informative"),
     "GMR-DMP (lambda=0)": functools.partial(pndmp_method, negative="informative",

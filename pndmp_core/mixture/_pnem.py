@@ -23,6 +23,7 @@ from ._gaussian import precision_cholesky
 from ._match import match_components
 from ._mstep import (estimate_signed_parameters, gradient_mean_step,
                      project_into_trust_region)
+from ._phase_bins import phase_bin_mixture
 from ._pnkmeans import initial_mixture, pn_kmeans
 
 __all__ = ["PNGaussianMixture"]
@@ -32,7 +33,8 @@ MM_INNER_ITER = 5
 
 
 # ----------------------------------------------------------------------- the estimator
-_OPTIONS = dict(init=("pnkmeans", "kmeans", "given"),
+_OPTIONS = dict(init=("pnkmeans", "kmeans", "phase_bins", "given"),
+                negative_covariance=("signed", "positive_scatter"),
                 negative_weighting=("posterior", "density"),
                 reg_mode=("clip", "add"))
 
@@ -55,6 +57,11 @@ class PNGaussianMixture(_BaseMixture):
         rho in (0, 1]: ``N_k >= rho N_k^+``.
     covariance_cap : float or None, default=0.25
         c in [0, 1): ``S_k >= c S_k^+``; None disables the cap (the prototype's behaviour).
+    negative_covariance : {"signed", "positive_scatter"}, default="signed"
+        Covariance of the signed M-step: the signed scatter about the signed mean (spec 4,
+        with ``covariance_cap``), or the positives' scatter about the signed mean,
+        ``S_k^+ + (mu_k - ubar_k)(mu_k - ubar_k)^T`` (never below ``S_k^+``; the cap is not
+        applied). Same result at lambda = 0.
     trust_region : float or None, default=3.0
         kappa > 0, in lambda = 0 standard deviations (Mahalanobis); None disables it. Only
         active when ``negative_weight > 0`` and negatives exist. Components are matched to
@@ -87,11 +94,15 @@ class PNGaussianMixture(_BaseMixture):
     tol : float, default=1e-6
         Stop when the accepted improvement of L is below tol (absolute, L is per-sample).
     max_iter : int, default=100
-    init : {"pnkmeans", "kmeans", "given"}, default="pnkmeans"
+    init : {"pnkmeans", "kmeans", "phase_bins", "given"}, default="pnkmeans"
         PNKmeans on positives and negatives (lambda, rho as here), plain k-means on the
-        positives, or the given ``*_init`` parameters (any ``*_init`` implies "given").
+        positives, K equal-count bins of the positives along feature ``bin_feature``
+        (:func:`~pndmp_core.mixture.phase_bin_mixture`, deterministic), or the given
+        ``*_init`` parameters (any ``*_init`` implies "given").
+    bin_feature : int, default=0
+        Feature binned by ``init="phase_bins"`` (the phase of ``[s, f]`` samples).
     random_state : None, int or numpy Generator
-        Seed of the k-means++ draw.
+        Seed of the k-means++ draw (unused by "phase_bins" and "given").
     warm_start : bool, default=False
         Start the next ``fit`` from the current parameters.
     weights_init, means_init, covariances_init : array-like, optional
@@ -158,9 +169,10 @@ class PNGaussianMixture(_BaseMixture):
     """
 
     def __init__(self, n_components=1, *, negative_weight=0.0, mass_floor=0.5,
-                 covariance_cap=0.25, trust_region=3.0, negative_weighting="posterior",
+                 covariance_cap=0.25, negative_covariance="signed", trust_region=3.0,
+                 negative_weighting="posterior",
                  gradient_fallback=False, reg=1e-6, reg_mode="clip", tol=1e-6, max_iter=100,
-                 init="pnkmeans",
+                 init="pnkmeans", bin_feature=0,
                  random_state=None, warm_start=False, weights_init=None, means_init=None,
                  covariances_init=None, trust_region_reference=None, standardize=True,
                  verbose=0):
@@ -168,6 +180,7 @@ class PNGaussianMixture(_BaseMixture):
         self.negative_weight = negative_weight
         self.mass_floor = mass_floor
         self.covariance_cap = covariance_cap
+        self.negative_covariance = negative_covariance
         self.trust_region = trust_region
         self.negative_weighting = negative_weighting
         self.gradient_fallback = gradient_fallback
@@ -176,6 +189,7 @@ class PNGaussianMixture(_BaseMixture):
         self.tol = tol
         self.max_iter = max_iter
         self.init = init
+        self.bin_feature = bin_feature
         self.random_state = random_state
         self.warm_start = warm_start
         self.weights_init = weights_init
@@ -201,6 +215,7 @@ class PNGaussianMixture(_BaseMixture):
         check_scalar(self.reg, "reg", low=0.0)
         check_scalar(self.tol, "tol", low=0.0)
         check_scalar(self.max_iter, "max_iter", kind=numbers.Integral, low=1)
+        check_scalar(self.bin_feature, "bin_feature", kind=numbers.Integral, low=0)
         for name, options in _OPTIONS.items():
             check_option(getattr(self, name), name, options)
         given = [n for n in ("weights_init", "means_init", "covariances_init")
@@ -230,12 +245,20 @@ class PNGaussianMixture(_BaseMixture):
                                              self.covariances_init, self.n_components,
                                              n_features, "")
             return std.params_to_standard(w, m, c), {}
+        if self.init == "phase_bins":
+            if self.bin_feature >= n_features:
+                raise ValueError(
+                    f"bin_feature must be < n_features ({n_features}), got {self.bin_feature}."
+                )
+            return phase_bin_mixture(U, self.n_components, feature=self.bin_feature,
+                                     reg=self.reg, reg_mode=self.reg_mode), {}
         lam = negative_weight if self.init == "pnkmeans" else 0.0
         res = pn_kmeans(U, V if lam > 0 else None, self.n_components, negative_weight=lam,
                         mass_floor=self.mass_floor, random_state=rng)
         params = initial_mixture(U, V, res["labels_pos"], res["labels_neg"], res["centres"],
                                  lam, self.mass_floor, self.reg,
-                                 covariance_cap=self.covariance_cap, reg_mode=self.reg_mode)
+                                 covariance_cap=self.covariance_cap, reg_mode=self.reg_mode,
+                                 negative_covariance=self.negative_covariance)
         return params, dict(n_iter=res["n_iter"], cycled=res["cycled"])
 
     def _prepare(self, U, V, negative_weight, params0, std):
@@ -265,7 +288,8 @@ class PNGaussianMixture(_BaseMixture):
         params, info = estimate_signed_parameters(
             U, resp_u, V, resp_v, negative_weight, mass_floor=self.mass_floor,
             covariance_cap=self.covariance_cap, reg=self.reg, reg_mode=self.reg_mode,
-            previous=previous, reference=context["reference"], trust_region=self.trust_region)
+            previous=previous, reference=context["reference"], trust_region=self.trust_region,
+            negative_covariance=self.negative_covariance)
         self.cap_engaged_ += int(info["cap_active"].sum())
         self.trust_engaged_ += int(info["trust_active"].sum())
         floor_bound = info["ratio"] >= (1.0 - self.mass_floor) * (1 - 1e-12)

@@ -185,3 +185,10 @@ def test_worker_processes_give_the_same_numbers(tmp_path, quick):
     for a, b in zip(result["records"], direct):
         assert a["gamma"] == b["gamma"] and a["shape"] == b["shape"]
         assert a["final_clearance"] == b["final_clearance"]
+
+
+def test_target_settings_are_the_obstacle_demos():
+    from pndmp_experiments.obstacles import TARGET_MODEL_SETTINGS
+    from pndmp_sim_bridge.demos.obstacle import MODEL_SETTINGS
+
+    assert TARGET_MODEL_SETTINGS == MODEL_SETTINGS
