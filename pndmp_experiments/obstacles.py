@@ -211,10 +211,17 @@ def run_case(spec, methods, max_iter=8, n_components_2d=8, report=None):
     try:
         for name in methods:
             t0 = time.perf_counter()
-            out = METHODS[name](case, max_iter=max_iter, report=report)
+            try:
+                out = METHODS[name](case, max_iter=max_iter, report=report)
+            except Exception as exc:  # noqa: BLE001 - reported in the table, not hidden
+                logger.exception("%s on %s %s failed", name, case.scenario, case.name)
+                out = dict(cleared=False, status=f"error: {type(exc).__name__}: {exc}",
+                           n_iter=0, final_clearance=float("nan"), path=None,
+                           wall_time_per_iteration_s=float("nan"),
+                           max_move_from_first_plan=float("nan"), iterations=[])
             out["elapsed_s"] = time.perf_counter() - t0
-            out["shape"] = shape_outside_span(out["path"], case.positives, case.start,
-                                              case.goal, case.span)
+            out["shape"] = float("nan") if out["path"] is None else shape_outside_span(
+                out["path"], case.positives, case.start, case.goal, case.span)
             per_method[name] = out
     finally:
         case.close()
@@ -229,7 +236,8 @@ def run_case(spec, methods, max_iter=8, n_components_2d=8, report=None):
         records.append(rec)
     drawing = dict(scenario=case.scenario, name=case.name, unit=case.unit, meta=case.meta,
                    shape=case.shape, positives=[np.asarray(p) for _, p in case.positives],
-                   paths={n: o["path"] for n, o in per_method.items()})
+                   paths={n: o["path"] for n, o in per_method.items()
+                          if o["path"] is not None})
     return records, drawing
 
 
