@@ -40,6 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from pndmp_core.dagger import dagger
+from pndmp_core.model_io import to_jsonable
 
 from ._common import (Progress, parallel_map, pyplot, save_figure, shape_of, summary,
                       write_result)
@@ -241,9 +242,19 @@ def run_case(spec, methods, max_iter=8, n_components_2d=8, report=None):
     return records, drawing
 
 
-def _run_case_job(spec, methods, max_iter, n_components_2d, lines):
-    return run_case(spec, methods, max_iter, n_components_2d,
-                    report=_stderr_line if lines else None)
+def _append(path, records):
+    import json
+
+    with open(path, "a") as fh:
+        for rec in records:
+            fh.write(json.dumps(to_jsonable(rec)) + "\n")
+
+
+def _run_case_job(spec, methods, max_iter, n_components_2d, lines, partial):
+    out = run_case(spec, methods, max_iter, n_components_2d,
+                   report=_stderr_line if lines else None)
+    _append(partial, out[0])
+    return out
 
 
 def run_obstacles(out_dir, seed=0, repeats=None, *, quick=False, scenarios=SCENARIOS,
@@ -287,16 +298,19 @@ def run_obstacles(out_dir, seed=0, repeats=None, *, quick=False, scenarios=SCENA
     unavailable = available_methods(methods)
     run_methods = [m for m in methods if m not in unavailable]
     specs = [spec for s in scenarios for spec in case_specs(s, seed, quick=quick)]
+    partial = out_dir / "obstacles_partial.jsonl"      # each case's records as it completes
+    partial.write_text("")
     with Progress(progress, len(specs), "obstacles") as bar:
         if n_jobs is None or n_jobs <= 1:
             results = []
             for spec in specs:
                 results.append(run_case(spec, run_methods, max_iter, n_components_2d,
                                         report=bar.write))
+                _append(partial, results[-1][0])
                 bar.update()
         else:
-            jobs = [(spec, run_methods, max_iter, n_components_2d, progress is not None)
-                    for spec in specs]
+            jobs = [(spec, run_methods, max_iter, n_components_2d, progress is not None,
+                     str(partial)) for spec in specs]
             results = parallel_map(_run_case_job, jobs, n_jobs=n_jobs, bar=bar)
     records = [r for recs, _ in results for r in recs]
     drawings = [d for _, d in results]
