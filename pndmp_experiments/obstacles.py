@@ -47,8 +47,8 @@ from ._common import (Progress, parallel_map, pyplot, save_figure, shape_of, sum
 from .obstacle_suite import (GRADED_FRACTIONS, PILLAR_DEPTHS, SCENARIOS, build_case,
                              case_specs, shape_outside_span)
 
-__all__ = ["METHODS", "ORACLE", "TARGET_MODEL_SETTINGS", "available_methods", "run_case",
-           "run_obstacles"]
+__all__ = ["METHODS", "ORACLE", "TARGET_MODEL_SETTINGS", "available_methods", "merge_partial",
+           "run_case", "run_obstacles"]
 
 logger = logging.getLogger(__name__)
 
@@ -242,19 +242,68 @@ def run_case(spec, methods, max_iter=8, n_components_2d=8, report=None):
     return records, drawing
 
 
-def _append(path, records):
+def _append(path, records, drawing):
     import json
 
     with open(path, "a") as fh:
-        for rec in records:
-            fh.write(json.dumps(to_jsonable(rec)) + "\n")
+        fh.write(json.dumps(to_jsonable(dict(records=records, drawing=drawing))) + "\n")
 
 
 def _run_case_job(spec, methods, max_iter, n_components_2d, lines, partial):
     out = run_case(spec, methods, max_iter, n_components_2d,
                    report=_stderr_line if lines else None)
-    _append(partial, out[0])
+    _append(partial, *out)
     return out
+
+
+def _read_partial(path):
+    """Records and drawings of a ``obstacles_partial.jsonl`` (one case, or one record, a line)."""
+    import json
+
+    records, drawings = [], []
+    for line in Path(path).read_text().splitlines():
+        if not line.strip():
+            continue
+        item = json.loads(line)
+        if "records" in item:
+            records += item["records"]
+            d = item["drawing"]
+            d["positives"] = [np.asarray(p) for p in d["positives"]]
+            d["paths"] = {k: np.asarray(v) for k, v in d["paths"].items()}
+            drawings.append(d)
+        else:
+            records.append(item)
+    return records, drawings
+
+
+def merge_partial(out_dir, partial_files, *, seed=0, max_iter=8, plot=True, note=""):
+    """Build ``obstacles.json`` (table, detail, figures) from the partial files of runs.
+
+    For runs split over ``--scenarios`` or stopped before the end: every completed case of
+    every file is kept (a case appears in one file only); ``cases_done`` counts them per
+    scenario against the full benchmark's.
+    """
+    started = time.perf_counter()
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    records, drawings = [], []
+    for f in partial_files:
+        r, d = _read_partial(f)
+        records += r
+        drawings += d
+    scenarios = [s for s in SCENARIOS if any(r["scenario"] == s for r in records)]
+    methods = [m for m in METHODS if any(r["method"] == m for r in records)]
+    done = {s: len({r["case"] for r in records if r["scenario"] == s}) for s in scenarios}
+    full = {s: len(case_specs(s, seed)) for s in SCENARIOS}
+    figures = _plot(out_dir, drawings, records, methods) if plot and drawings else []
+    notes = [note] if note else []
+    notes += [f"{s}: {done.get(s, 0)} of {full[s]} cases completed" for s in SCENARIOS
+              if done.get(s, 0) < full[s]]
+    result = dict(seed=seed, max_iter=max_iter, merged_from=[str(f) for f in partial_files],
+                  scenarios=scenarios, methods_run=methods, cases_done=done,
+                  cases_full=full, records=records, table=_table(records, scenarios, methods),
+                  detail=_detail(records), notes=notes, figures=figures)
+    return write_result(out_dir, "obstacles", result, started)
 
 
 def run_obstacles(out_dir, seed=0, repeats=None, *, quick=False, scenarios=SCENARIOS,
@@ -306,7 +355,7 @@ def run_obstacles(out_dir, seed=0, repeats=None, *, quick=False, scenarios=SCENA
             for spec in specs:
                 results.append(run_case(spec, run_methods, max_iter, n_components_2d,
                                         report=bar.write))
-                _append(partial, results[-1][0])
+                _append(partial, *results[-1])
                 bar.update()
         else:
             jobs = [(spec, run_methods, max_iter, n_components_2d, progress is not None,
