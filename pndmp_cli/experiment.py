@@ -32,7 +32,14 @@ def add_arguments(parser, cli_name="experiment"):
                         help="2D letters folder (default: $PNDMP_LETTERS_DIR or "
                              "../shared/data/2Dletters beside the repository)")
     parser.add_argument("--jobs", type=int, default=1,
-                        help="worker processes for letters and iterations (default: 1)")
+                        help="worker processes for letters, iterations and obstacles "
+                             "(default: 1)")
+    parser.add_argument("--quick", action="store_true",
+                        help="obstacles: smallest sizes (one case per scenario, or two)")
+    parser.add_argument("--scenarios", default=None,
+                        help="obstacles: comma-separated scenarios (default: all)")
+    parser.add_argument("--methods", default=None,
+                        help="obstacles: comma-separated methods (default: all)")
     parser.add_argument("--vary", choices=("negatives", "init"), default="negatives",
                         help="letters: what changes between repeats, the negatives' draw or "
                              "the mixture initialisation's seed (default: negatives)")
@@ -88,10 +95,18 @@ def main(args) -> int:
         kwargs["repeats"] = args.repeats
     if name in ("letters", "iterations", "extrapolation", "baseline", "all"):
         kwargs["data_dir"] = args.data_dir
-    if name in ("letters", "iterations", "all"):
+    if name in ("letters", "iterations", "obstacles", "all"):
         kwargs["n_jobs"] = args.jobs
     if name == "letters":
         kwargs["vary"] = args.vary
+    if name == "obstacles":
+        kwargs["quick"] = args.quick
+        if args.scenarios:
+            kwargs["scenarios"] = tuple(v.strip() for v in args.scenarios.split(","))
+        if args.methods:
+            kwargs["methods"] = tuple(v.strip() for v in args.methods.split(","))
+    elif args.quick or args.scenarios or args.methods:
+        raise CLIError("--quick, --scenarios and --methods apply to obstacles only", name)
     if name == "all":
         command = f"pndmp experiment all --out {out} --seed {args.seed}"
         if args.repeats is not None:
@@ -107,5 +122,8 @@ def main(args) -> int:
     else:
         print(f"== {name} ({result.get('elapsed_s', 0.0):.1f} s)")
         print(format_plain_table(result["table"]))
+        if name == "obstacles":
+            for note in result.get("notes", []):
+                print(f"- {note}")
         print(f"results: {out / (name + '.json')}")
     return 0
