@@ -49,7 +49,11 @@ def _phase_rows(name, phase):
     if not phase:
         return
     clear = phase["iterations"][-1]["min_clearance"]
-    _row(f"{name}: status", f"{phase['status']} after {phase['n_iter']} iteration(s)")
+    if phase.get("repeats"):
+        _row(f"{name}: status", f"{phase['status']}, executed once (the plan repeats at "
+             "every iteration)")
+    else:
+        _row(f"{name}: status", f"{phase['status']} after {phase['n_iter']} iteration(s)")
     _row(f"{name}: final min clearance (mm)", "n/a" if clear is None else f"{1e3 * clear:.2f}")
 
 
@@ -65,6 +69,14 @@ def _summary(name, result, out):
             _row("detector time (ms)", f"{1e3 * det['time']:.2f}")
         task = result["task"]
         _row("transfer", f"cell {task['bottle_cell']} -> cell {task['target_cell']}")
+        sel = task.get("selection")
+        if sel:
+            verdict = "collides" if sel["collides"] else "clears (no pair collides)"
+            _row("pair chosen because", f"its lambda=0 plan {verdict}: min clearance "
+                 f"{1e3 * sel['min_clearance']:.2f} mm, margin "
+                 f"{1e3 * result['safety_margin']:.0f} mm ({len(sel['checked'])} pair(s) "
+                 "checked)")
+            print(f"  rule: {sel['rule']}")
         _phase_rows("approach", result.get("approach"))
         _phase_rows("transfer (PNDMP)", result.get("transfer"))
         _phase_rows("transfer (lambda=0)", result.get("baseline_lambda0"))

@@ -30,8 +30,16 @@ def add_arguments(parser, cli_name="experiment"):
     parser.add_argument("--data-dir", type=Path, default=None,
                         help="2D letters folder (default: $PNDMP_LETTERS_DIR or "
                              "../shared/data/2Dletters beside the repository)")
-    parser.add_argument("--jobs", type=int, default=1,
-                        help="worker processes for letters and iterations (default: 1)")
+    parser.add_argument("--jobs", type=int, default=None,
+                        help="worker processes for letters, iterations and grasp-grid "
+                             "(default: 1; grasp-grid: 2)")
+    parser.add_argument("--pairs", default="all",
+                        help="grasp-grid: the (from, to) cell pairs, 'all' or e.g. '0-8,8-0' "
+                             "(default: all)")
+    parser.add_argument("--max-iter", type=int, default=6,
+                        help="grasp-grid: maximum DAgger iterations per phase (default: 6)")
+    parser.add_argument("--no-physics", action="store_true",
+                        help="grasp-grid: skip the approach and the physics replay")
     parser.add_argument("--no-plot", action="store_true", help="numbers only, no figures")
     parser.add_argument("--force", action="store_true",
                         help="write into an existing non-empty output folder")
@@ -73,8 +81,10 @@ def main(args) -> int:
                        out)
     if args.repeats is not None and args.repeats < 1:
         raise CLIError("--repeats must be >= 1", args.repeats)
-    if args.jobs < 1:
+    if args.jobs is not None and args.jobs < 1:
         raise CLIError("--jobs must be >= 1", args.jobs)
+    if args.max_iter < 1:
+        raise CLIError("--max-iter must be >= 1", args.max_iter)
     if not getattr(args, "verbose", False):
         for logger_name in _CHATTY:
             logging.getLogger(logger_name).setLevel(logging.WARNING)
@@ -84,8 +94,16 @@ def main(args) -> int:
         kwargs["repeats"] = args.repeats
     if name in ("letters", "iterations", "extrapolation", "baseline", "all"):
         kwargs["data_dir"] = args.data_dir
-    if name in ("letters", "iterations", "all"):
+    if name in ("letters", "iterations", "grasp-grid", "all") and args.jobs is not None:
         kwargs["n_jobs"] = args.jobs
+    if name == "grasp-grid":
+        from pndmp_experiments.grasp_grid import parse_pairs
+        try:
+            kwargs["pairs"] = parse_pairs(args.pairs)
+        except ValueError as exc:
+            raise CLIError(str(exc).rstrip(".")) from None
+        kwargs.update(max_iter=args.max_iter, physics=not args.no_physics,
+                      progress=None, progress_stream=sys.stderr)
     if name == "all":
         command = f"pndmp experiment all --out {out} --seed {args.seed}"
         if args.repeats is not None:
@@ -101,5 +119,8 @@ def main(args) -> int:
     else:
         print(f"== {name} ({result.get('elapsed_s', 0.0):.1f} s)")
         print(format_plain_table(result["table"]))
+        if name == "grasp-grid":
+            for note in result["notes"]:
+                print(note)
         print(f"results: {out / (name + '.json')}")
     return 0

@@ -7,11 +7,16 @@ into a sub-folder and writes ``report.md``. The command line is ``pndmp experime
 """
 from importlib import import_module
 
-__all__ = ["EXPERIMENTS", "get_experiment"]
+__all__ = ["EXPERIMENTS", "get_experiment", "module_name"]
 
 EXPERIMENTS = ("letters", "iterations", "extrapolation", "reversibility", "continuity",
-               "obstacle2d", "baseline")
-"""Experiment names, in the order ``all`` runs them."""
+               "obstacle2d", "baseline", "grasp-grid")
+"""Experiment names, in the order ``all`` runs them (module: the name with ``_`` for ``-``)."""
+
+
+def module_name(name):
+    """The module of experiment ``name`` (``"grasp-grid"`` -> ``"grasp_grid"``)."""
+    return name.replace("-", "_")
 
 
 def get_experiment(name):
@@ -21,4 +26,5 @@ def get_experiment(name):
     if name not in EXPERIMENTS:
         raise ValueError(f"experiment must be one of {', '.join(EXPERIMENTS + ('all',))}, "
                          f"got {name!r}.")
-    return getattr(import_module(f".{name}", __name__), f"run_{name}")
+    return getattr(import_module(f".{module_name(name)}", __name__),
+                   f"run_{module_name(name)}")

@@ -164,11 +164,11 @@ def chunks(n, n_chunks):
     return [(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:]) if b > a]
 
 
-def parallel_map(fn, jobs, n_jobs=1, bar=None, weight=None):
+def parallel_map(fn, jobs, n_jobs=1, bar=None, weight=None, on_result=None):
     """``[fn(*job) for job in jobs]``, in order, over ``n_jobs`` processes.
 
-    ``bar.update(weight(job))`` is called as each job completes. ``n_jobs=1`` runs in this
-    process (no pickling, easier debugging).
+    ``bar.update(weight(job))`` and ``on_result(job, result)`` are called in this process as
+    each job completes. ``n_jobs=1`` runs in this process (no pickling, easier debugging).
     """
     weight = weight or (lambda job: 1)
     jobs = list(jobs)
@@ -178,6 +178,8 @@ def parallel_map(fn, jobs, n_jobs=1, bar=None, weight=None):
             out.append(fn(*job))
             if bar is not None:
                 bar.update(weight(job))
+            if on_result is not None:
+                on_result(job, out[-1])
         return out
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
@@ -189,4 +191,6 @@ def parallel_map(fn, jobs, n_jobs=1, bar=None, weight=None):
             results[i] = fut.result()
             if bar is not None:
                 bar.update(weight(jobs[i]))
+            if on_result is not None:
+                on_result(jobs[i], results[i])
     return results

@@ -12,7 +12,7 @@ import re
 import time
 from pathlib import Path
 
-from . import EXPERIMENTS, get_experiment
+from . import EXPERIMENTS, get_experiment, module_name
 from ._common import write_result
 
 __all__ = ["format_table", "format_value", "run_all", "write_report"]
@@ -52,7 +52,7 @@ def _markdown(text):
 
 def _description(name):
     """The experiment module's docstring as Markdown (paragraphs joined, lists kept)."""
-    doc = importlib.import_module(f"{__package__}.{name}").__doc__ or ""
+    doc = importlib.import_module(f"{__package__}.{module_name(name)}").__doc__ or ""
     blocks = []
     for para in doc.strip().split("\n\n"):
         lines = [ln.strip() for ln in para.strip().splitlines()]
@@ -120,7 +120,7 @@ def run_all(out_dir, seed=0, repeats=None, *, data_dir=None, plot=True, progress
     plot : bool, default=True
     progress : callable, optional
     n_jobs : int, default=1
-        Worker processes for letters and iterations.
+        Worker processes for letters, iterations and grasp-grid.
     options : dict of dict, optional
         Extra keyword arguments per experiment name (used by the tests for tiny sizes).
     command : str
@@ -141,7 +141,7 @@ def run_all(out_dir, seed=0, repeats=None, *, data_dir=None, plot=True, progress
         kwargs = dict(seed=seed, plot=plot, progress=progress)
         if repeats is not None and name in ("letters", "iterations"):
             kwargs["repeats"] = repeats
-        if name in ("letters", "iterations"):
+        if name in ("letters", "iterations", "grasp-grid"):
             kwargs["n_jobs"] = n_jobs
         if name in ("letters", "iterations", "extrapolation", "baseline"):
             kwargs["data_dir"] = data_dir

@@ -85,3 +85,26 @@ def _run_phase(model, frame, start, goal, executor, max_iter, negative_weight, p
     return dagger(model, frame.to_task(start), frame.to_task(goal), executor,
                   max_iter=max_iter, negative_weight=negative_weight,
                   positives_for_shape=positives, progress=progress)
+
+
+def _run_baseline(model, frame, start, goal, executor, positives, name, stream):
+    """The lambda = 0 baseline: its plan, executed once.
+
+    A lambda = 0 plan ignores the negatives (they carry weight 0 at lambda = 0), so every
+    further DAgger iteration would execute this same plan: ``repeats`` says so, ``n_iter`` is 1
+    and a line on ``stream`` (after the iteration's progress line) says it too.
+
+    Returns
+    -------
+    dict
+        ``status`` ("success" or "collision"), ``success``, ``n_iter`` (1), ``repeats``
+        (True), ``iterations`` (one :func:`_record`).
+    """
+    res = _run_phase(model, frame, start, goal, executor, 1, 0.0, positives,
+                     _progress_printer(name, stream))
+    rec = res.iterations[0]
+    if stream is not None:
+        print(f"[{name}] the plan repeats at every iteration (a lambda = 0 plan does not "
+              "change when negatives are added): executed once", file=stream, flush=True)
+    return {"status": "success" if rec.success else "collision", "success": rec.success,
+            "n_iter": 1, "repeats": True, "iterations": [_record(rec, frame)]}

@@ -24,33 +24,212 @@ from .._scene import FINGER_OPEN, REST_POSE, GraspScene
 from ..experts import (HOME_POSITION, approach_demonstrations, grasp_point, place_point,
                        transfer_demonstrations)
 from ._common import (SAFETY_MARGIN, _FinishingExecutor, _progress_printer, _record,
-                      _run_phase, _with_finish)
+                      _run_baseline, _run_phase, _with_finish)
 from ._plot import _plot_grasp
 
 
 logger = logging.getLogger(__name__)
 
 
-def default_grasp_task(seed=0, config=None):
-    """The demo's task for ``seed``: bottle cell, target cell, bottle (x, y) and yaw.
+CORNERS = (0, 2, 6, 8)
+"""The box's corner cells; the seed draws its preferred corner from these."""
 
-    The bottle stands in a corner cell drawn from the seed, at the front of its cell (the side
-    facing the target, 14 mm from the cell's centre, plus a seeded jitter of up to 3 mm) with
-    a seeded yaw; the target is the opposite corner. This is the hard case: the least room to
-    leave the cell and the longest carry (plain imitation grazes the walls there).
+SELECTION_RULE = ("the first (bottle cell, target cell) pair, in the fixed order of "
+                  "grasp_pair_order(seed), whose lambda = 0 transfer plan collides (kinematic "
+                  "check with the safety margin): from the seed's corner first, then the other "
+                  "corners, the edge cells and the centre; per bottle cell the targets "
+                  "farthest first")
+"""The demo's pair-selection rule, as printed."""
+
+
+def _task_draws(seed):
+    """The seed's preferred corner, bottle jitter (2,) (m) and bottle yaw (rad), in draw order."""
+    rng = check_random_state(seed)
+    corner = int(rng.choice(CORNERS))
+    jitter = rng.uniform(-0.003, 0.003, 2)
+    yaw = float(rng.uniform(-math.pi, math.pi))
+    return corner, jitter, yaw
+
+
+def fold_yaw(yaw):
+    """A grasp yaw folded into (-pi/2, pi/2] (the two-finger hand is symmetric under a half turn).
+
+    A half turn more puts joint 7 at its limit during the carry (the IK then misses by
+    centimetres).
+    """
+    return float(yaw - math.pi * math.floor(yaw / math.pi + 0.5))
+
+
+def grasp_task(bottle_cell, target_cell, seed=0, config=None):
+    """The task of moving the bottle from ``bottle_cell`` to ``target_cell`` (0..8, distinct).
+
+    The bottle stands at the front of its cell (the side facing the target, 14 mm from the
+    cell's centre along each axis the target lies on, plus the seed's jitter of up to 3 mm),
+    with the seed's yaw: the least room to leave the cell. The grasp yaw is the bottle's yaw
+    folded by :func:`fold_yaw` (the demo replaces it by the detected one).
+
+    Returns
+    -------
+    dict
+        ``bottle_cell``, ``target_cell``, ``bottle_xy`` (2,) m, ``bottle_yaw`` and
+        ``grasp_yaw`` (rad).
     """
     from .._scene import SceneConfig
     cfg = config or SceneConfig()
-    rng = check_random_state(seed)
-    cell = int(rng.choice([0, 2, 6, 8]))
-    target = 8 - cell
-    a, b = cfg.cell_center(cell), cfg.cell_center(target)
+    for name, cell in (("bottle_cell", bottle_cell), ("target_cell", target_cell)):
+        if int(cell) != cell or not 0 <= cell <= 8:
+            raise ValueError(f"{name} must be an integer in 0..8, got {cell!r}.")
+    if bottle_cell == target_cell:
+        raise ValueError(f"target_cell must differ from bottle_cell, got {target_cell}.")
+    _, jitter, yaw = _task_draws(seed)
+    a, b = cfg.cell_center(bottle_cell), cfg.cell_center(target_cell)
     u = (b - a) / np.linalg.norm(b - a)
     reach = cfg.cell_size / 2 - cfg.wall_thickness / 2 - cfg.bottle_radius - cfg.bottle_margin
-    xy = a + np.clip(u * reach * 1.5, -reach, reach) + rng.uniform(-0.003, 0.003, 2)
+    xy = a + np.clip(u * reach * 1.5, -reach, reach) + jitter
     xy = np.clip(xy, a - reach, a + reach)
-    yaw = float(rng.uniform(-math.pi, math.pi))
-    return {"bottle_cell": cell, "target_cell": target, "bottle_xy": xy, "bottle_yaw": yaw}
+    return {"bottle_cell": int(bottle_cell), "target_cell": int(target_cell), "bottle_xy": xy,
+            "bottle_yaw": yaw, "grasp_yaw": fold_yaw(yaw)}
+
+
+def grasp_pair_order(seed=0, config=None):
+    """All 72 ordered (bottle cell, target cell) pairs in the demo's selection order.
+
+    Bottle cells: the seed's corner, the other corners (0, 2, 6, 8), the edge cells
+    (1, 3, 5, 7), the centre; per bottle cell the targets by decreasing distance (ties by cell
+    number). The first pair is the seed's corner to the opposite corner.
+    """
+    from .._scene import SceneConfig
+    cfg = config or SceneConfig()
+    corner = _task_draws(seed)[0]
+    cells = [corner] + [c for c in CORNERS if c != corner] + [1, 3, 5, 7, 4]
+    order = []
+    for a in cells:
+        targets = [b for b in range(9) if b != a]
+        dist = [np.linalg.norm(cfg.cell_center(b) - cfg.cell_center(a)) for b in targets]
+        order += [(a, b) for _, b in sorted(zip(np.round(-np.asarray(dist), 9), targets))]
+    return order
+
+
+def transfer_setup(task, config=None, seed=0):
+    """A fresh scene for ``task`` with its bridge, grasp and place points, frames, executors.
+
+    Returns
+    -------
+    dict
+        ``scene`` (close it), ``bridge``, ``grasp``, ``place`` (3,), ``approach_frame``,
+        ``transfer_frame`` (:class:`TaskFrame`), ``approach_executor``,
+        ``transfer_executor`` (kinematic, with :data:`SAFETY_MARGIN`).
+    """
+    scene = GraspScene(seed, config=config, bottle_xy=task["bottle_xy"],
+                       bottle_yaw=task["bottle_yaw"])
+    cfg = scene.config
+    bridge = SimBridgeCore(scene, yaw=task["grasp_yaw"])
+    grasp = grasp_point(task["bottle_xy"], cfg)
+    place = place_point(cfg.cell_center(task["target_cell"]), cfg)
+    fa, ft = TaskFrame(HOME_POSITION, grasp), TaskFrame(grasp, place)
+    ex_a, ex_t = _phase_executors(scene, bridge, task, grasp, place, fa, ft)
+    return {"scene": scene, "bridge": bridge, "grasp": grasp, "place": place,
+            "approach_frame": fa, "transfer_frame": ft, "approach_executor": ex_a,
+            "transfer_executor": ex_t}
+
+
+def lambda0_transfer(task, models, config=None, seed=0, *, setup=None, name="lambda=0",
+                     progress_stream=None):
+    """Execute the lambda = 0 transfer plan of ``task`` once (kinematic, safety margin).
+
+    Parameters
+    ----------
+    task : dict
+        From :func:`grasp_task`.
+    models : dict
+        From :func:`fit_grasp_models` with ``negative_weight=0``.
+    setup : dict, optional
+        From :func:`transfer_setup` (a fresh one, closed afterwards, when None).
+    name, progress_stream : str, file-like or None
+        The progress line's label and where it goes (None: nowhere).
+
+    Returns
+    -------
+    dict
+        ``collides``, ``status``, ``repeats``, ``n_iter`` and the iteration record (world
+        path, min clearance, contacts, shape RMSE) under ``iterations``.
+    """
+    own = setup is None
+    setup = setup or transfer_setup(task, config, seed)
+    try:
+        base = _run_baseline(models["transfer"], setup["transfer_frame"], setup["grasp"],
+                             setup["place"], setup["transfer_executor"],
+                             models["transfer_frame_demos"], name, progress_stream)
+    finally:
+        if own:
+            setup["scene"].close()
+    return {**base, "collides": not base["success"]}
+
+
+def select_grasp_task(seed=0, models=None, config=None, n_demos=8, progress_stream=None):
+    """The demo's task: the first pair of :func:`grasp_pair_order` whose lambda = 0 plan collides.
+
+    Each candidate is checked by :func:`lambda0_transfer` in a fresh scene with the true bottle
+    pose (the demo itself then plans from the detected one). When no pair collides, the first
+    pair is taken and ``selection["collides"]`` is False.
+
+    Parameters
+    ----------
+    models : dict, optional
+        :func:`fit_grasp_models` at lambda = 0 (fitted here when None).
+    progress_stream : file-like, optional
+        One line per checked pair.
+
+    Returns
+    -------
+    dict
+        :func:`grasp_task`'s dict plus ``selection``: ``rule``, ``checked`` (per pair: cells,
+        collides, min clearance), ``collides`` and ``min_clearance`` of the chosen pair.
+    """
+    from .._scene import SceneConfig
+    cfg = config or SceneConfig()
+    models = models or fit_grasp_models(0.0, n_demos, seed, cfg)
+    order = grasp_pair_order(seed, cfg)
+    checked, chosen = [], None
+    for a, b in order:
+        task = grasp_task(a, b, seed, cfg)
+        rec = lambda0_transfer(task, models, cfg, seed)
+        clear = rec["iterations"][0]["min_clearance"]
+        checked.append({"pair": [a, b], "collides": rec["collides"], "min_clearance": clear})
+        if progress_stream is not None:
+            print(f"[select] pair {a} -> {b}: lambda = 0 plan "
+                  f"{'collides' if rec['collides'] else 'clears'} (min clearance "
+                  f"{1e3 * clear:.2f} mm, safety margin {1e3 * SAFETY_MARGIN:.0f} mm)",
+                  file=progress_stream, flush=True)
+        if rec["collides"]:
+            chosen = task
+            break
+    picked = checked[-1] if chosen is not None else checked[0]
+    if chosen is None:
+        chosen = grasp_task(*order[0], seed, cfg)
+    chosen["selection"] = {"rule": SELECTION_RULE, "checked": checked,
+                           "collides": picked["collides"],
+                           "min_clearance": picked["min_clearance"]}
+    return chosen
+
+
+def default_grasp_task(seed=0, config=None):
+    """The seed's preferred corner to the opposite corner (:func:`grasp_task`)."""
+    corner = _task_draws(seed)[0]
+    return grasp_task(corner, 8 - corner, seed, config)
+
+
+def fit_grasp_models(negative_weight=0.6, n_demos=8, seed=0, config=None):
+    """The demo's transfer and approach PNDMP models and their expert demonstrations.
+
+    Returns
+    -------
+    dict
+        ``transfer``, ``approach`` (fitted PNDMP, task frame), ``transfer_demos``,
+        ``approach_demos`` (world), ``transfer_frame_demos``, ``approach_frame_demos``,
+        ``pairs``, ``cells``.
+    """
+    return _fit_models(negative_weight, n_demos, seed, config)
 
 
 def _fit_models(negative_weight, n_demos, seed, config):
@@ -88,6 +267,12 @@ def _phase_executors(scene, bridge, task, grasp, place, approach_frame, transfer
     ex_t = _FinishingExecutor(bridge, place, prepare=prep_transfer, frame=transfer_frame,
                               carry=True, safety_margin=SAFETY_MARGIN)
     return ex_a, ex_t
+
+
+def _plan_world(record, frame, goal):
+    """(times, world positions) of an iteration's plan with its finishing segment to ``goal``."""
+    return _with_finish(np.asarray(record.trajectory.t),
+                        frame.to_world(np.asarray(record.trajectory.position)), goal)
 
 
 def _physics_run(seed, task, approach_world, transfer_world, config, gui=False):
@@ -143,7 +328,7 @@ def grasp_demo(out_dir=None, seed=0, max_iter=6, *, gui=False, negative_weight=0
     out_dir : str or None
         Write ``grasp_detection.png``, ``grasp_trajectories.png`` and ``grasp.json`` here.
     seed : int, default=0
-        Seeds the task (see :func:`default_grasp_task`), the demonstrations and the models.
+        Seeds the task (see :func:`select_grasp_task`), the demonstrations and the models.
     max_iter : int, default=6
         Maximum DAgger iterations per phase.
     gui : bool, default=False
@@ -155,7 +340,8 @@ def grasp_demo(out_dir=None, seed=0, max_iter=6, *, gui=False, negative_weight=0
     physics : bool, default=True
         Replay the final plans with physics and check the bottle's final cell.
     baseline : bool, default=True
-        Also run the loop with lambda = 0 (plain GMR-DMP; negatives have no effect).
+        Also execute the lambda = 0 plan (plain GMR-DMP), once: it ignores negatives, so
+        it would repeat at every iteration.
     progress_stream : file-like or None
         Where the per-iteration progress lines go (None: nowhere).
 
@@ -168,11 +354,15 @@ def grasp_demo(out_dir=None, seed=0, max_iter=6, *, gui=False, negative_weight=0
     """
     t_start = time.perf_counter()
     from pndmp_perception import BottleDetector, draw_detection
-    task = default_grasp_task(seed)
+    from .._scene import SceneConfig
+    timings = {}
+    t0 = time.perf_counter()
+    base = _fit_models(0.0, n_demos, seed, SceneConfig())
+    task = select_grasp_task(seed, base, SceneConfig(), progress_stream=progress_stream)
+    timings["select"] = time.perf_counter() - t0
     scene = GraspScene(seed, gui=gui and not physics, bottle_xy=task["bottle_xy"],
                        bottle_yaw=task["bottle_yaw"])
     cfg = scene.config
-    timings = {}
     try:
         bridge = SimBridgeCore(scene)
         t0 = time.perf_counter()
@@ -195,11 +385,8 @@ def grasp_demo(out_dir=None, seed=0, max_iter=6, *, gui=False, negative_weight=0
         if not det.found:
             result.update(success=False, status="bottle not found")
             return _finish(result, out_dir, t_start, timings)
-        # The grasp yaw: the detected attitude, folded into (-pi/2, pi/2] since the two-finger
-        # hand is symmetric under a half turn (a half turn more puts joint 7 at its limit
-        # during the carry: measured, the IK then misses by centimetres); 0 when unknown.
-        yaw = det.yaw if det.yaw_known else 0.0
-        task["grasp_yaw"] = float(yaw - math.pi * math.floor(yaw / math.pi + 0.5))
+        # The grasp yaw: the detected attitude, folded (fold_yaw); 0 when unknown.
+        task["grasp_yaw"] = fold_yaw(det.yaw if det.yaw_known else 0.0)
         result["task"]["grasp_yaw"] = task["grasp_yaw"]
         bridge.yaw = task["grasp_yaw"]
         grasp = grasp_point(det.position[:2], cfg)
@@ -229,24 +416,17 @@ def grasp_demo(out_dir=None, seed=0, max_iter=6, *, gui=False, negative_weight=0
                                     "transfer": [p.tolist() for _, p in models["transfer_demos"]]}
         if baseline:
             t0 = time.perf_counter()
-            base = _fit_models(0.0, n_demos, seed, cfg)
-            res0 = _run_phase(base["transfer"], ft, grasp, place, ex_t, max_iter, 0.0,
-                              base["transfer_frame_demos"],
-                              _progress_printer("transfer, lambda=0", progress_stream))
+            result["baseline_lambda0"] = _run_baseline(
+                base["transfer"], ft, grasp, place, ex_t, base["transfer_frame_demos"],
+                "transfer, lambda=0", progress_stream)
             timings["baseline_lambda0"] = time.perf_counter() - t0
-            result["baseline_lambda0"] = {
-                "status": res0.status, "success": res0.success, "n_iter": res0.n_iter,
-                "iterations": [_record(r, ft) for r in res0.iterations]}
         dagger_ok = phases["approach"]["success"] and phases["transfer"]["success"]
         result["success"] = dagger_ok
         if physics and dagger_ok:
-            def world(phase, frame, goal):
-                r = phases[phase]["final"]
-                return _with_finish(np.asarray(r.trajectory.t),
-                                    frame.to_world(np.asarray(r.trajectory.position)), goal)
             scene.close()
-            phys = _physics_run(seed, task, world("approach", fa, grasp),
-                                world("transfer", ft, place), cfg, gui=gui)
+            phys = _physics_run(seed, task,
+                                _plan_world(phases["approach"]["final"], fa, grasp),
+                                _plan_world(phases["transfer"]["final"], ft, place), cfg, gui=gui)
             timings["physics"] = phys["wall_time"]
             result["physics"] = phys
             result["success"] = dagger_ok and phys["success"]

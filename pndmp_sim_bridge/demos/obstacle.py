@@ -14,7 +14,8 @@ from .._bridge import SimBridgeCore
 from .._frame import TaskFrame
 from .._scene import REST_POSE, GraspScene
 from ..experts import _min_jerk
-from ._common import SAFETY_MARGIN, _FinishingExecutor, _progress_printer, _record, _run_phase
+from ._common import (SAFETY_MARGIN, _FinishingExecutor, _progress_printer, _record,
+                      _run_baseline, _run_phase)
 from ._plot import _plot_obstacle
 
 
@@ -117,8 +118,8 @@ def obstacle_demo(out_dir=None, seed=0, max_iter=6, *, gui=False, negative_weigh
 
         timings["dagger"] = time.perf_counter() - t0
         t0 = time.perf_counter()
-        res0 = _run_phase(base, frame, start, goal, ex, max_iter, 0.0, fdemos,
-                          _progress_printer("obstacle, lambda=0", progress_stream))
+        res0 = _run_baseline(base, frame, start, goal, ex, fdemos, "obstacle, lambda=0",
+                             progress_stream)
         timings["baseline_lambda0"] = time.perf_counter() - t0
     finally:
         scene.close()
@@ -127,9 +128,7 @@ def obstacle_demo(out_dir=None, seed=0, max_iter=6, *, gui=False, negative_weigh
               "obstacle": {"half_extents": half, "center": center},
               "start": start, "goal": goal,
               "iterations": [_record(r, frame) for r in res.iterations],
-              "baseline_lambda0": {"status": res0.status, "success": res0.success,
-                                   "n_iter": res0.n_iter,
-                                   "iterations": [_record(r, frame) for r in res0.iterations]},
+              "baseline_lambda0": res0,
               "demonstrations": [p for _, p in demos]}
     timings["total"] = time.perf_counter() - t_start
     result["timings"] = timings

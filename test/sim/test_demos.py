@@ -2,6 +2,7 @@
 import json
 import os
 
+import numpy as np
 import pytest
 
 from pndmp_sim_bridge.demos import grasp_demo
@@ -27,14 +28,78 @@ def test_grasp_demo_succeeds_within_six_iterations(grasp_result):
     assert r["detection"]["position_error"] <= 2e-3
 
 
-def test_lambda_zero_alone_does_not(grasp_result):
-    """The same loop with lambda = 0: negatives are ignored, the plan never changes."""
+def test_lambda_zero_baseline_runs_once_and_fails(grasp_result):
+    """lambda = 0 ignores negatives: its plan is executed once and reported as repeating."""
     r, _ = grasp_result
     base = r["baseline_lambda0"]
-    assert not base["success"] and base["status"] == "max_iter"
+    assert base["n_iter"] == 1 and base["repeats"] and len(base["iterations"]) == 1
+    assert not base["success"] and base["status"] == "collision"
     assert r["transfer"]["iterations"][0]["success"] is False   # the plain plan fails too
-    clear = {round(it["min_clearance"], 12) for it in base["iterations"]}
-    assert len(clear) == 1
+    # the demo's pair was chosen because its lambda = 0 plan collides
+    sel = r["task"]["selection"]
+    assert sel["collides"] and sel["checked"][-1]["pair"] == [r["task"]["bottle_cell"],
+                                                              r["task"]["target_cell"]]
+
+
+class _AlwaysHits:
+    """An environment in which every rollout touches an obstacle at its middle sample."""
+
+    def __init__(self):
+        self.plans = []
+
+    def execute(self, trajectory):
+        from pndmp_core.dagger import Contact, Outcome
+        p = np.asarray(trajectory.position, float)
+        self.plans.append(p.copy())
+        k = len(p) // 2
+        return Outcome(success=False, executed_path=p, times=np.asarray(trajectory.t),
+                       contacts=[Contact(k, p[k], np.array([0.0, 0.0, -1.0]), 0.01)],
+                       min_clearance=-0.007)
+
+
+@pytest.fixture(scope="module")
+def reach_model():
+    from pndmp_core.pndmp import PNDMP
+    from pndmp_sim_bridge import SceneConfig, TaskFrame
+    from pndmp_sim_bridge.demos import reach_demonstrations
+
+    def fit(negative_weight):
+        demos = reach_demonstrations(6, 0, SceneConfig())
+        fdemos = [(t, TaskFrame(p[0], p[-1]).to_task(p)) for t, p in demos]
+        model = PNDMP(n_components=6, amplitude_scaling=True, covariance_cap=None,
+                      settle=False, negative_weight=negative_weight, random_state=0)
+        return model.fit(fdemos), fdemos, demos
+    return fit
+
+
+def test_baseline_executes_its_plan_once(reach_model):
+    from pndmp_sim_bridge import TaskFrame
+    from pndmp_sim_bridge.demos._common import _run_baseline
+    model, fdemos, demos = reach_model(0.0)
+    start, goal = demos[0][1][0], demos[0][1][-1] + [0.0, 0.05, 0.0]
+    frame = TaskFrame(start, goal)
+    env = _AlwaysHits()
+    res = _run_baseline(model, frame, start, goal, env, fdemos, "lambda=0", None)
+    assert len(env.plans) == 1
+    assert res["n_iter"] == 1 and res["repeats"] and res["status"] == "collision"
+    plan = model.generate(frame.to_task(start), frame.to_task(goal), negative_weight=0.0)
+    np.testing.assert_array_equal(env.plans[0], plan.position)
+    np.testing.assert_allclose(res["iterations"][0]["path"], frame.to_world(plan.position))
+
+
+@pytest.mark.parametrize("negative_weight", [0.0, 0.6])
+def test_lambda0_plan_does_not_change_when_negatives_are_added(reach_model, negative_weight):
+    """Why the baseline may run once: the lambda = 0 plan ignores the negatives."""
+    model, _, demos = reach_model(negative_weight)
+    start, goal = np.zeros(3), np.array([0.24, 0.0, 0.0])
+    before = model.generate(start, goal, negative_weight=0.0)
+    neg = before.position.copy()
+    neg[60:140, 2] -= 0.02
+    model.partial_fit(negatives=[(before.t, neg)])
+    after = model.generate(start, goal, negative_weight=0.0)
+    np.testing.assert_array_equal(after.position, before.position)
+    if negative_weight > 0:      # while the trained lambda's plan does move
+        assert np.abs(model.generate(start, goal).position - before.position).max() > 1e-3
 
 
 def test_grasp_demo_writes_its_outputs(grasp_result):
