@@ -72,10 +72,11 @@ def _summary(name, result, out):
         sel = task.get("selection")
         if sel:
             verdict = "collides" if sel["collides"] else "clears (no pair collides)"
+            _row("task seed", f"{result['task_seed']} (requested {result['seed']})")
             _row("pair chosen because", f"its lambda=0 plan {verdict}: min clearance "
                  f"{1e3 * sel['min_clearance']:.2f} mm, margin "
-                 f"{1e3 * result['safety_margin']:.0f} mm ({len(sel['checked'])} pair(s) "
-                 "checked)")
+                 f"{1e3 * result['safety_margin']:.0f} mm ({len(sel['checked'])} "
+                 "candidate(s) checked)")
             print(f"  rule: {sel['rule']}")
         _phase_rows("approach", result.get("approach"))
         _phase_rows("transfer (PNDMP)", result.get("transfer"))

@@ -34,11 +34,14 @@ logger = logging.getLogger(__name__)
 CORNERS = (0, 2, 6, 8)
 """The box's corner cells; the seed draws its preferred corner from these."""
 
-SELECTION_RULE = ("the first (bottle cell, target cell) pair, in the fixed order of "
-                  "grasp_pair_order(seed), whose lambda = 0 transfer plan collides (kinematic "
-                  "check with the safety margin): from the seed's corner first, then the other "
-                  "corners, the edge cells and the centre; per bottle cell the targets "
-                  "farthest first")
+N_SELECTION_SEEDS = 10
+"""How many seeds (from the requested one) the demo's pair selection tries."""
+
+SELECTION_RULE = ("the first candidate whose lambda = 0 transfer plan collides (kinematic "
+                  "check with the safety margin, true bottle pose): for the seeds seed, "
+                  "seed + 1, ..., seed + 9 in turn, the pairs from that seed's corner cell, "
+                  "the farthest target first; the demo then uses that seed's demonstrations, "
+                  "models and bottle pose")
 """The demo's pair-selection rule, as printed."""
 
 
@@ -91,23 +94,24 @@ def grasp_task(bottle_cell, target_cell, seed=0, config=None):
             "bottle_yaw": yaw, "grasp_yaw": fold_yaw(yaw)}
 
 
-def grasp_pair_order(seed=0, config=None):
-    """All 72 ordered (bottle cell, target cell) pairs in the demo's selection order.
+def corner_pairs(seed=0, config=None):
+    """The 8 (bottle cell, target cell) pairs from the seed's corner, farthest target first.
 
-    Bottle cells: the seed's corner, the other corners (0, 2, 6, 8), the edge cells
-    (1, 3, 5, 7), the centre; per bottle cell the targets by decreasing distance (ties by cell
-    number). The first pair is the seed's corner to the opposite corner.
+    Ties in distance go by cell number; the first pair is the corner to the opposite corner.
     """
     from .._scene import SceneConfig
     cfg = config or SceneConfig()
-    corner = _task_draws(seed)[0]
-    cells = [corner] + [c for c in CORNERS if c != corner] + [1, 3, 5, 7, 4]
-    order = []
-    for a in cells:
-        targets = [b for b in range(9) if b != a]
-        dist = [np.linalg.norm(cfg.cell_center(b) - cfg.cell_center(a)) for b in targets]
-        order += [(a, b) for _, b in sorted(zip(np.round(-np.asarray(dist), 9), targets))]
-    return order
+    a = _task_draws(seed)[0]
+    targets = [b for b in range(9) if b != a]
+    dist = np.round([np.linalg.norm(cfg.cell_center(b) - cfg.cell_center(a)) for b in targets],
+                    9)
+    return [(a, b) for _, b in sorted(zip(-dist, targets))]
+
+
+def selection_candidates(seed=0, config=None, n_seeds=N_SELECTION_SEEDS):
+    """The demo's candidates in order: ``(seed', bottle cell, target cell)`` for
+    ``seed' = seed, ..., seed + n_seeds - 1`` and :func:`corner_pairs` of each."""
+    return [(s, a, b) for s in range(seed, seed + n_seeds) for a, b in corner_pairs(s, config)]
 
 
 def transfer_setup(task, config=None, seed=0):
@@ -166,51 +170,59 @@ def lambda0_transfer(task, models, config=None, seed=0, *, setup=None, name="lam
     return {**base, "collides": not base["success"]}
 
 
-def select_grasp_task(seed=0, models=None, config=None, n_demos=8, progress_stream=None):
-    """The demo's task: the first pair of :func:`grasp_pair_order` whose lambda = 0 plan collides.
+def select_grasp_task(seed=0, config=None, n_demos=8, progress_stream=None):
+    """The demo's task: the first of :func:`selection_candidates` whose lambda = 0 plan collides.
 
     Each candidate is checked by :func:`lambda0_transfer` in a fresh scene with the true bottle
-    pose (the demo itself then plans from the detected one). When no pair collides, the first
-    pair is taken and ``selection["collides"]`` is False.
+    pose and the lambda = 0 models of its seed (the demo itself then plans from the detected
+    pose). When none collides, the first candidate is taken and ``selection["collides"]`` is
+    False.
 
     Parameters
     ----------
-    models : dict, optional
-        :func:`fit_grasp_models` at lambda = 0 (fitted here when None).
+    seed : int, default=0
+        The first seed tried.
     progress_stream : file-like, optional
-        One line per checked pair.
+        One line per checked candidate.
 
     Returns
     -------
-    dict
-        :func:`grasp_task`'s dict plus ``selection``: ``rule``, ``checked`` (per pair: cells,
-        collides, min clearance), ``collides`` and ``min_clearance`` of the chosen pair.
+    task : dict
+        :func:`grasp_task`'s dict plus ``seed`` (the seed of its demonstrations, models and
+        bottle pose) and ``selection``: ``rule``, ``checked`` (per candidate: seed, pair,
+        collides, min clearance), ``collides`` and ``min_clearance`` of the chosen one.
+    models : dict
+        :func:`fit_grasp_models` at lambda = 0 for the chosen seed.
     """
     from .._scene import SceneConfig
     cfg = config or SceneConfig()
-    models = models or fit_grasp_models(0.0, n_demos, seed, cfg)
-    order = grasp_pair_order(seed, cfg)
-    checked, chosen = [], None
-    for a, b in order:
-        task = grasp_task(a, b, seed, cfg)
-        rec = lambda0_transfer(task, models, cfg, seed)
+    fitted, checked, chosen = {}, [], None
+    candidates = selection_candidates(seed, cfg)
+    for s, a, b in candidates:
+        if s not in fitted:
+            fitted = {s: fit_grasp_models(0.0, n_demos, s, cfg)}
+        task = grasp_task(a, b, s, cfg)
+        rec = lambda0_transfer(task, fitted[s], cfg, s)
         clear = rec["iterations"][0]["min_clearance"]
-        checked.append({"pair": [a, b], "collides": rec["collides"], "min_clearance": clear})
+        checked.append({"seed": s, "pair": [a, b], "collides": rec["collides"],
+                        "min_clearance": clear})
         if progress_stream is not None:
-            print(f"[select] pair {a} -> {b}: lambda = 0 plan "
+            print(f"[select] seed {s}, pair {a} -> {b}: lambda = 0 plan "
                   f"{'collides' if rec['collides'] else 'clears'} (min clearance "
                   f"{1e3 * clear:.2f} mm, safety margin {1e3 * SAFETY_MARGIN:.0f} mm)",
                   file=progress_stream, flush=True)
         if rec["collides"]:
-            chosen = task
+            chosen = dict(task, seed=s)
             break
     picked = checked[-1] if chosen is not None else checked[0]
     if chosen is None:
-        chosen = grasp_task(*order[0], seed, cfg)
+        s, a, b = candidates[0]
+        chosen = dict(grasp_task(a, b, s, cfg), seed=s)
+        fitted = {s: fit_grasp_models(0.0, n_demos, s, cfg)}
     chosen["selection"] = {"rule": SELECTION_RULE, "checked": checked,
                            "collides": picked["collides"],
                            "min_clearance": picked["min_clearance"]}
-    return chosen
+    return chosen, fitted[chosen["seed"]]
 
 
 def default_grasp_task(seed=0, config=None):
@@ -328,7 +340,8 @@ def grasp_demo(out_dir=None, seed=0, max_iter=6, *, gui=False, negative_weight=0
     out_dir : str or None
         Write ``grasp_detection.png``, ``grasp_trajectories.png`` and ``grasp.json`` here.
     seed : int, default=0
-        Seeds the task (see :func:`select_grasp_task`), the demonstrations and the models.
+        The first seed of the task selection (:func:`select_grasp_task`); the chosen seed
+        (``task_seed`` in the result) seeds the task, the demonstrations and the models.
     max_iter : int, default=6
         Maximum DAgger iterations per phase.
     gui : bool, default=False
@@ -357,9 +370,10 @@ def grasp_demo(out_dir=None, seed=0, max_iter=6, *, gui=False, negative_weight=0
     from .._scene import SceneConfig
     timings = {}
     t0 = time.perf_counter()
-    base = _fit_models(0.0, n_demos, seed, SceneConfig())
-    task = select_grasp_task(seed, base, SceneConfig(), progress_stream=progress_stream)
+    task, base = select_grasp_task(seed, SceneConfig(), n_demos,
+                                   progress_stream=progress_stream)
     timings["select"] = time.perf_counter() - t0
+    requested, seed = seed, task["seed"]
     scene = GraspScene(seed, gui=gui and not physics, bottle_xy=task["bottle_xy"],
                        bottle_yaw=task["bottle_yaw"])
     cfg = scene.config
@@ -371,8 +385,9 @@ def grasp_demo(out_dir=None, seed=0, max_iter=6, *, gui=False, negative_weight=0
         det = BottleDetector().detect(rgb, depth, camera)
         timings["detect"] = det.time
         truth = scene.cap_top_center()
-        result = {"seed": seed, "task": {k: (v.tolist() if isinstance(v, np.ndarray) else v)
-                                         for k, v in task.items()},
+        result = {"seed": requested, "task_seed": seed,
+                  "task": {k: (v.tolist() if isinstance(v, np.ndarray) else v)
+                           for k, v in task.items()},
                   "detection": det.to_dict(), "negative_weight": negative_weight,
                   "safety_margin": SAFETY_MARGIN}
         if det.found:

@@ -4,15 +4,13 @@ import json
 import numpy as np
 import pytest
 
-pytest.importorskip("pybullet")
-
-from pndmp_experiments.grasp_grid import ALL_PAIRS, parse_pairs, run_grasp_grid  # noqa: E402
-from pndmp_sim_bridge import GraspScene, SceneConfig, SimBridgeCore  # noqa: E402
-from pndmp_sim_bridge._playback import carried_offset, solve_path_ik  # noqa: E402
-from pndmp_sim_bridge._scene import FINGER_OPEN, REST_POSE  # noqa: E402
-from pndmp_sim_bridge.demos._common import SAFETY_MARGIN, _with_finish  # noqa: E402
-from pndmp_sim_bridge.demos.grasp import (grasp_pair_order, grasp_task,  # noqa: E402
-                                          select_grasp_task)
+from pndmp_experiments.grasp_grid import ALL_PAIRS, parse_pairs, run_grasp_grid
+from pndmp_sim_bridge import GraspScene, SceneConfig, SimBridgeCore
+from pndmp_sim_bridge._playback import carried_offset, solve_path_ik
+from pndmp_sim_bridge._scene import FINGER_OPEN, REST_POSE
+from pndmp_sim_bridge.demos._common import SAFETY_MARGIN, _with_finish
+from pndmp_sim_bridge.demos.grasp import (corner_pairs, grasp_task, select_grasp_task,
+                                          selection_candidates)
 
 #: a pair and its reverse (seed 0); 2 -> 6 is a diagonal carry over the centre cell
 PAIRS = [(2, 6), (6, 2)]
@@ -141,33 +139,32 @@ def test_parse_pairs():
             parse_pairs(bad)
 
 
-def test_pair_order_is_the_stated_one():
+def test_selection_candidates_are_the_stated_ones():
     cfg = SceneConfig()
     for seed in (0, 1, 2):
-        order = grasp_pair_order(seed)
-        assert sorted(order) == sorted(ALL_PAIRS)
-        a0 = order[0][0]
-        assert a0 in (0, 2, 6, 8) and order[0] == (a0, 8 - a0)
-        froms = list(dict.fromkeys(a for a, _ in order))
-        assert froms[:4] == [a0] + [c for c in (0, 2, 6, 8) if c != a0]
-        assert froms[4:] == [1, 3, 5, 7, 4]
-        for a in froms:
-            dist = [np.linalg.norm(cfg.cell_center(b) - cfg.cell_center(a))
-                    for x, b in order if x == a]
-            assert np.all(np.diff(dist) <= 1e-12)
+        pairs = corner_pairs(seed)
+        a0 = pairs[0][0]
+        assert a0 in (0, 2, 6, 8) and pairs[0] == (a0, 8 - a0)
+        assert sorted(b for _, b in pairs) == [b for b in range(9) if b != a0]
+        assert {a for a, _ in pairs} == {a0}
+        dist = [np.linalg.norm(cfg.cell_center(b) - cfg.cell_center(a0)) for _, b in pairs]
+        assert np.all(np.diff(dist) <= 1e-12)
+    cand = selection_candidates(3)
+    assert cand == [(s, a, b) for s in range(3, 13) for a, b in corner_pairs(s)]
 
 
 def test_grasp_demo_selects_a_pair_whose_lambda0_plan_collides():
-    task = select_grasp_task(seed=0)
+    task, models = select_grasp_task(seed=0)
     sel = task["selection"]
-    checked = [tuple(c["pair"]) for c in sel["checked"]]
-    # the rule: the checked pairs are a prefix of the order, and only the last one collides
-    assert checked == grasp_pair_order(0)[:len(checked)]
+    checked = [(c["seed"], *c["pair"]) for c in sel["checked"]]
+    # the rule: the checked candidates are a prefix of the order, and only the last collides
+    assert checked == selection_candidates(0)[:len(checked)]
     assert [c["collides"] for c in sel["checked"]] == [False] * (len(checked) - 1) + [True]
-    assert (task["bottle_cell"], task["target_cell"]) == checked[-1]
+    assert (task["seed"], task["bottle_cell"], task["target_cell"]) == checked[-1]
     # independently: the chosen pair's lambda = 0 plan comes within the margin of the box
-    from pndmp_sim_bridge.demos.grasp import fit_grasp_models, lambda0_transfer
-    again = grasp_task(task["bottle_cell"], task["target_cell"], 0)
-    rec = lambda0_transfer(again, fit_grasp_models(0.0, 8, 0))
-    d = independent_min_clearance(again, rec["iterations"][0]["path"])
+    from pndmp_sim_bridge.demos.grasp import lambda0_transfer
+    again = grasp_task(task["bottle_cell"], task["target_cell"], task["seed"])
+    rec = lambda0_transfer(again, models, seed=task["seed"])
+    d = independent_min_clearance(again, rec["iterations"][0]["path"], seed=task["seed"])
     assert d < SAFETY_MARGIN
+    assert d == pytest.approx(sel["min_clearance"], abs=1e-6)

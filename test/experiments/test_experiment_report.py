@@ -15,6 +15,7 @@ TINY = dict(
                     sensitivity=None),
     baseline=dict(cases=CASES[:1], letters=("E",), max_iter=2, obstacle_components=4,
                   letter_components=4),
+    **{"grasp-grid": dict(pairs=[(0, 8)], max_iter=1, physics=False, n_jobs=1)},
 )
 
 
