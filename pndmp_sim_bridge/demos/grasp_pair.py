@@ -33,7 +33,8 @@ def _iterations(res):
                     "min_clearance": r.min_clearance, "n_contacts": len(o.contacts),
                     "max_deficit": o.info.get("max_depth", 0.0),
                     "contact_obstacles": sorted(set(o.info.get("contact_obstacles", []))),
-                    "shape_rmse": r.shape_rmse, "wall_time": r.wall_time})
+                    "shape_rmse": r.shape_rmse, "wall_time": r.wall_time,
+                    "query_lambda": getattr(r, "query_lambda", r.negative_weight)})
     return out
 
 
