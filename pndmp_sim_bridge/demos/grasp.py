@@ -35,13 +35,13 @@ CORNERS = (0, 2, 6, 8)
 """The box's corner cells; the seed draws its preferred corner from these."""
 
 N_SELECTION_SEEDS = 10
-"""How many seeds (from the requested one) the demo's pair selection tries."""
+"""How many seeds (from the requested one) the demo's task selection tries."""
 
-SELECTION_RULE = ("the first candidate whose lambda = 0 transfer plan collides (kinematic "
-                  "check with the safety margin, true bottle pose): for the seeds seed, "
-                  "seed + 1, ..., seed + 9 in turn, the pairs from that seed's corner cell, "
-                  "the farthest target first; the demo then uses that seed's demonstrations, "
-                  "models and bottle pose")
+SELECTION_RULE = ("the first of the seeds seed, seed + 1, ..., seed + 9 whose transfer from "
+                  "its corner cell to the opposite corner (the longest carry) has a lambda = 0 "
+                  "plan that collides (kinematic check with the safety margin, true bottle "
+                  "pose); the demo then uses that seed's demonstrations, models and bottle "
+                  "pose")
 """The demo's pair-selection rule, as printed."""
 
 
@@ -94,24 +94,14 @@ def grasp_task(bottle_cell, target_cell, seed=0, config=None):
             "bottle_yaw": yaw, "grasp_yaw": fold_yaw(yaw)}
 
 
-def corner_pairs(seed=0, config=None):
-    """The 8 (bottle cell, target cell) pairs from the seed's corner, farthest target first.
-
-    Ties in distance go by cell number; the first pair is the corner to the opposite corner.
-    """
-    from .._scene import SceneConfig
-    cfg = config or SceneConfig()
-    a = _task_draws(seed)[0]
-    targets = [b for b in range(9) if b != a]
-    dist = np.round([np.linalg.norm(cfg.cell_center(b) - cfg.cell_center(a)) for b in targets],
-                    9)
-    return [(a, b) for _, b in sorted(zip(-dist, targets))]
-
-
-def selection_candidates(seed=0, config=None, n_seeds=N_SELECTION_SEEDS):
-    """The demo's candidates in order: ``(seed', bottle cell, target cell)`` for
-    ``seed' = seed, ..., seed + n_seeds - 1`` and :func:`corner_pairs` of each."""
-    return [(s, a, b) for s in range(seed, seed + n_seeds) for a, b in corner_pairs(s, config)]
+def selection_candidates(seed=0, n_seeds=N_SELECTION_SEEDS):
+    """The demo's candidates in order: ``(seed', corner, opposite corner)`` for
+    ``seed' = seed, ..., seed + n_seeds - 1``, each with its seed's corner (the longest carry)."""
+    out = []
+    for s in range(seed, seed + n_seeds):
+        corner = _task_draws(s)[0]
+        out.append((s, corner, 8 - corner))
+    return out
 
 
 def transfer_setup(task, config=None, seed=0):
@@ -197,7 +187,7 @@ def select_grasp_task(seed=0, config=None, n_demos=8, progress_stream=None):
     from .._scene import SceneConfig
     cfg = config or SceneConfig()
     fitted, checked, chosen = {}, [], None
-    candidates = selection_candidates(seed, cfg)
+    candidates = selection_candidates(seed)
     for s, a, b in candidates:
         if s not in fitted:
             fitted = {s: fit_grasp_models(0.0, n_demos, s, cfg)}

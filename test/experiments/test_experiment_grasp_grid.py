@@ -9,10 +9,12 @@ from pndmp_sim_bridge import GraspScene, SceneConfig, SimBridgeCore
 from pndmp_sim_bridge._playback import carried_offset, solve_path_ik
 from pndmp_sim_bridge._scene import FINGER_OPEN, REST_POSE
 from pndmp_sim_bridge.demos._common import SAFETY_MARGIN, _with_finish
-from pndmp_sim_bridge.demos.grasp import (corner_pairs, grasp_task, select_grasp_task,
-                                          selection_candidates)
+from pndmp_sim_bridge.demos.grasp import grasp_task, select_grasp_task, selection_candidates
 
-#: a pair and its reverse (seed 0); 2 -> 6 is a diagonal carry over the centre cell
+#: a pair and its reverse. Seed 1, because its 2 -> 6 lambda = 0 plan collides (a scan of
+#: every pair at seeds 0-4, before this test was written; seed 0 has no colliding pair), so
+#: that the flag check sees both verdicts.
+SEED = 1
 PAIRS = [(2, 6), (6, 2)]
 
 
@@ -63,7 +65,8 @@ def independent_min_clearance(task, plan_world, seed=0):
 @pytest.fixture(scope="module")
 def grid(tmp_path_factory):
     out = tmp_path_factory.mktemp("grid")
-    return run_grasp_grid(out, seed=0, pairs=PAIRS, max_iter=2, physics=False, n_jobs=2), out
+    return run_grasp_grid(out, seed=SEED, pairs=PAIRS, max_iter=2, physics=False,
+                          n_jobs=2), out
 
 
 def test_result_structure_and_outcomes(grid):
@@ -91,6 +94,7 @@ def test_result_structure_and_outcomes(grid):
         for b in range(9):
             if (a, b) not in ran:
                 assert res["matrix"][a][b] is None
+    assert n_col >= 1                       # 2 -> 6 (see SEED)
     assert res["rates"]["lambda0_collision"] == n_col / len(PAIRS)
     assert res["rates"]["dagger_success"] == np.mean([r["dagger"]["success"]
                                                       for r in res["pairs"]])
@@ -101,7 +105,7 @@ def test_symmetric_pairs_are_distinct_tasks(grid):
     """(a, b) and (b, a) each start in their own bottle cell and end in their own target."""
     res, _ = grid
     cfg = SceneConfig()
-    scene = GraspScene(0, with_bottle=False)
+    scene = GraspScene(SEED, with_bottle=False)
     try:
         for r in res["pairs"]:
             a, b = r["pair"]
@@ -119,7 +123,7 @@ def test_symmetric_pairs_are_distinct_tasks(grid):
 def test_lambda0_flags_agree_with_an_independent_kinematic_check(grid):
     res, _ = grid
     for r in res["pairs"]:
-        d = independent_min_clearance(r["task"], r["lambda0"]["path"])
+        d = independent_min_clearance(r["task"], r["lambda0"]["path"], seed=SEED)
         assert (d < SAFETY_MARGIN) == r["lambda0"]["collides"], r["pair"]
         assert d == pytest.approx(r["lambda0"]["min_clearance"], abs=1e-6)
 
@@ -140,17 +144,12 @@ def test_parse_pairs():
 
 
 def test_selection_candidates_are_the_stated_ones():
-    cfg = SceneConfig()
-    for seed in (0, 1, 2):
-        pairs = corner_pairs(seed)
-        a0 = pairs[0][0]
-        assert a0 in (0, 2, 6, 8) and pairs[0] == (a0, 8 - a0)
-        assert sorted(b for _, b in pairs) == [b for b in range(9) if b != a0]
-        assert {a for a, _ in pairs} == {a0}
-        dist = [np.linalg.norm(cfg.cell_center(b) - cfg.cell_center(a0)) for _, b in pairs]
-        assert np.all(np.diff(dist) <= 1e-12)
     cand = selection_candidates(3)
-    assert cand == [(s, a, b) for s in range(3, 13) for a, b in corner_pairs(s)]
+    assert [c[0] for c in cand] == list(range(3, 13))
+    for s, a, b in cand:
+        assert a in (0, 2, 6, 8) and b == 8 - a
+    assert selection_candidates(0)[0] == (0, 8, 0)      # the demo's task before the rule
+    assert len({(a, b) for _, a, b in selection_candidates(0, 40)}) == 4   # every corner drawn
 
 
 def test_grasp_demo_selects_a_pair_whose_lambda0_plan_collides():
