@@ -269,8 +269,7 @@ def _plot(out_dir, result):
         clearance[a, b] = 1e3 * r["lambda0"]["min_clearance"]
         iters[(a, b)] = r["dagger"]["n_iter"]
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(12.5, 5.4))
-    cmap = ListedColormap([_COLOURS[o] for o in OUTCOMES])
-    cmap.set_bad("white")
+    cmap = ListedColormap([_COLOURS[o] for o in OUTCOMES]).with_extremes(bad="white")
     ax.imshow(np.ma.masked_invalid(grid), cmap=cmap, vmin=-0.5, vmax=len(OUTCOMES) - 0.5)
     for (a, b), k in iters.items():
         ax.text(b, a, str(k), ha="center", va="center", fontsize=8)
