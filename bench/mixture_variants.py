@@ -3,7 +3,7 @@
 For each letter (B, E, Q, T, X) and each variant (``init``, ``negative_covariance``,
 ``trust_region``) it makes the letters experiment's fit (10 positives, its 2 seeded negatives,
 K = 10, lambda = 0.5, one PNEM step on the path at tol 1e-6, as
-``pndmp_core.experiments.letters``) for ``--repeats`` initialisation seeds, and prints per
+``pndmp_experiments.letters``) for ``--repeats`` initialisation seeds, and prints per
 letter the means over repeats of:
 
 - ``seg0``, ``seg``: RMSE to the negatives' deformed segments at lambda = 0 and 0.5 (larger
@@ -31,9 +31,9 @@ import numpy as np
 
 from pndmp_core import PNDMP
 from pndmp_core.demonstration import demo_positions, resample_path
-from pndmp_core.experiments.letters import letter_task, trajectory_distances
+from pndmp_experiments.letters import letter_task, trajectory_distances
 
-#: the letters experiment's model settings (pndmp_core.experiments: EXPERIMENT_MODEL)
+#: the letters experiment's model settings (pndmp_experiments: EXPERIMENT_MODEL)
 MODEL = dict(n_path_steps=1, path_tol=1e-6)
 
 

@@ -1,6 +1,6 @@
 """obstacle2d (today's informative-negative DAgger loop) under the signed M-step's two covariances.
 
-Runs ``pndmp_core.experiments.obstacle2d.run_obstacle2d`` (its four cases, seed ``--seed``,
+Runs ``pndmp_experiments.obstacle2d.run_obstacle2d`` (its four cases, seed ``--seed``,
 no sensitivity grid, no figures) for the variants ``informative`` and ``no-trust-region``, each
 with ``negative_covariance`` "signed" and "positive_scatter", and prints per variant the cases
 ending collision-free within the shape bound, the iterations and the final shape RMSE. Usage::
@@ -11,7 +11,7 @@ import argparse
 import tempfile
 import warnings
 
-from pndmp_core.experiments import obstacle2d
+from pndmp_experiments import obstacle2d
 
 
 def main(argv=None):

@@ -49,7 +49,11 @@ def _phase_rows(name, phase):
     if not phase:
         return []
     clear = phase["iterations"][-1]["min_clearance"]
-    return [(f"{name}: status", f"{phase['status']} after {phase['n_iter']} iteration(s)"),
+    if phase.get("repeats"):
+        status = f"{phase['status']}, executed once (the plan repeats at every iteration)"
+    else:
+        status = f"{phase['status']} after {phase['n_iter']} iteration(s)"
+    return [(f"{name}: status", status),
             (f"{name}: final min clearance (mm)",
              "n/a" if clear is None else f"{1e3 * clear:.2f}")]
 
@@ -67,6 +71,16 @@ def _summary_rows(name, result):
             rows.append(("detector time (ms)", f"{1e3 * det['time']:.2f}"))
         task = result["task"]
         rows.append(("transfer", f"cell {task['bottle_cell']} -> cell {task['target_cell']}"))
+        sel = task.get("selection")
+        if sel:
+            verdict = "collides" if sel["collides"] else "clears (no pair collides)"
+            rows.append(("task seed", f"{result['task_seed']} (requested {result['seed']})"))
+            rows.append(("pair chosen because",
+                         f"its lambda=0 plan {verdict}: min clearance "
+                         f"{1e3 * sel['min_clearance']:.2f} mm, margin "
+                         f"{1e3 * result['safety_margin']:.0f} mm ({len(sel['checked'])} "
+                         "candidate(s) checked)"))
+            rows.append(("pair rule", sel["rule"]))
         rows += _phase_rows("approach", result.get("approach"))
         rows += _phase_rows("transfer (PNDMP)", result.get("transfer"))
         rows += _phase_rows("transfer (lambda=0)", result.get("baseline_lambda0"))

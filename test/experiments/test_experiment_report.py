@@ -17,6 +17,7 @@ TINY = dict(
                   letter_components=4),
     obstacles=dict(quick=True, scenarios=("obstacle2d",), methods=("GMR-DMP (lambda=0)",),
                    max_iter=2, n_components_2d=4),
+    **{"grasp-grid": dict(pairs=[(0, 8)], max_iter=1, physics=False, n_jobs=1)},
 )
 
 
