@@ -23,14 +23,17 @@ def _problem(seed, n=12, d=2):
     return rng, mu_s, _spd(rng, n, d, 0.2), mu_f, _spd(rng, n, d, 0.3)
 
 
+def _quad(diff, cov):
+    """Per point ``diff_i^T cov_i^-1 diff_i`` (one batched solve)."""
+    return np.einsum("ni,ni->n", diff, np.linalg.solve(cov, diff[..., None])[..., 0])
+
+
 def _objective(xi, mu_s, cov_s, start, goal, k, mu_f=None, cov_f=None, w=None):
-    """The TLFSD objective written out directly (scipy.linalg.solve per point)."""
+    """The TLFSD objective written out directly (a batched linear solve per term)."""
     full = np.vstack([start, xi.reshape(-1, len(start)), goal])
-    ds = full - mu_s
-    j = sum(ds[i] @ np.linalg.solve(cov_s[i], ds[i]) for i in range(len(full)))
+    j = np.sum(_quad(full - mu_s, cov_s))
     if w is not None:
-        df = full - mu_f
-        j -= sum(w[i] * df[i] @ np.linalg.solve(cov_f[i], df[i]) for i in range(len(full)))
+        j -= np.sum(w * _quad(full - mu_f, cov_f))
     return j + 0.5 * k * np.sum(np.diff(full, axis=0) ** 2)
 
 
