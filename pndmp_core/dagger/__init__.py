@@ -27,7 +27,8 @@ from ._guard import (Constraints, LineSearchResult, default_lambda_grid, demos_s
 from ._loop import dagger, shape_rmse
 from ._negatives import informative_negative
 from ._targets import (FailureRegion, TargetNegatives, bump_response, force_bump,
-                       project_normals, response_efficiency)
+                       project_normals, response_coefficient, response_efficiency,
+                       target_negatives_for)
 from ._types import Contact, DaggerResult, Executor, IterationRecord, Outcome
 
 __all__ = [
@@ -45,6 +46,8 @@ __all__ = [
     "force_bump",
     "bump_response",
     "response_efficiency",
+    "response_coefficient",
+    "target_negatives_for",
     "Constraints",
     "LineSearchResult",
     "lambda_line_search",

@@ -11,7 +11,7 @@ from ..demonstration import demo_positions, resample_path
 from ..validation import check_array, check_option, check_scalar
 from ._guard import Constraints, default_lambda_grid, demos_spread, lambda_line_search
 from ._negatives import informative_negative
-from ._targets import TargetNegatives
+from ._targets import TargetNegatives, response_coefficient
 from ._types import DaggerResult, IterationRecord
 
 logger = logging.getLogger("pndmp_core.dagger")
@@ -50,16 +50,6 @@ def _max_depth(contacts):
     return max((float(c.depth) for c in contacts), default=0.0)
 
 
-def _response_coefficient(model):
-    """c of the signed mean, ``min(t / (1 - t), (1 - rho) / rho)`` at the training lambda."""
-    t = float(getattr(model, "negative_weight", 0.5) or 0.5)
-    c = t / (1.0 - t) if t < 1 else np.inf
-    rho = getattr(model, "mass_floor", None)
-    if rho is not None and 0 < rho < 1:
-        c = min(c, (1.0 - rho) / rho)
-    return float(c)
-
-
 def _check_replace(model):
     import inspect
     try:
@@ -85,7 +75,7 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
            n_points=None, negative="target", progress=None, push=1.2, integral_gain=0.6,
            window=30, ramp=60, shape_bound_fraction=0.5, lambda_grid=None,
            search_range="grid", target_domain="force", direction="fixed", need_factor=1.2,
-           guard=True):
+           guard=True, shape_window=None):
     """Run the DAgger loop of spec section 7 on a fitted PNDMP model.
 
     Every iteration: generate a trajectory for (``start``, ``goal``), execute it, record
@@ -161,6 +151,10 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
         Guard: a constraint's need is its scaled depth times this.
     guard : bool, default=True
         Target loop: choose the query lambda by the line search (False: keep it).
+    shape_window : int, optional
+        Guard: half-width (samples) around the failure regions excluded from the shape
+        bound. None: ``ramp`` in the force domain (the bump's own support), ``window`` in
+        the position domain.
 
     Returns
     -------
@@ -179,6 +173,8 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
     start = np.asarray(start, dtype=float)
     goal = np.asarray(goal, dtype=float)
     target = negative == "target"
+    if shape_window is None:
+        shape_window = ramp if target_domain == "force" else window
     if target:
         _check_replace(model)
         grid = default_lambda_grid() if lambda_grid is None else np.sort(
@@ -219,7 +215,7 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
             p0 = np.asarray(t_p0.position, float)[:end]
             state = TargetNegatives(
                 p0, np.asarray(t_p0.t, float)[:end], model.settings_,
-                c=_response_coefficient(model), push=push, gain=integral_gain, window=window,
+                c=response_coefficient(model), push=push, gain=integral_gain, window=window,
                 ramp=ramp, domain=target_domain, direction=direction,
                 method=getattr(model, "integrator", "foh"))
             constraints = Constraints(p0.shape[1])
@@ -231,7 +227,7 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
         done = outcome.success or not shape_ok or it == max_iter
         shape_p0 = float("nan")
         if target:
-            mask = ~state.windows()
+            mask = ~state.windows(shape_window)
             d = plan[:end] - state.p0
             shape_p0 = (float(np.sqrt(np.mean(np.sum(d[mask] ** 2, axis=1))))
                         if np.any(mask) else 0.0)
@@ -249,7 +245,7 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
                     cand = grid[grid <= top + 1e-12]
                     search = lambda_line_search(
                         lambda lam: np.asarray(_generate(lam).position, float)[:end],
-                        state.p0, constraints, ~state.windows(), bound, cand)
+                        state.p0, constraints, ~state.windows(shape_window), bound, cand)
                     query = search.negative_weight
             elif not target or not outcome.contacts:
                 if target:

@@ -22,7 +22,8 @@ from ..validation import check_array, check_option, check_scalar
 from ._negatives import informative_negative
 
 __all__ = ["FailureRegion", "TargetNegatives", "bump_response", "force_bump",
-           "project_normals", "response_efficiency"]
+           "project_normals", "response_coefficient", "response_efficiency",
+           "target_negatives_for"]
 
 
 def _raised_cosine(u):
@@ -295,9 +296,46 @@ class TargetNegatives:
         """The one negative path (n, D) that asks for every region's target."""
         return self.p0 + self.offset()
 
-    def windows(self):
-        """Boolean mask (n,): samples inside some region's window."""
+    def windows(self, half_width=None):
+        """Boolean mask (n,): samples within ``half_width`` (default ``window``) of a region."""
+        w = self.window if half_width is None else int(half_width)
         mask = np.zeros(len(self.p0), dtype=bool)
         for r in self.regions:
-            mask[max(0, r.lo - self.window): r.hi + self.window + 1] = True
+            mask[max(0, r.lo - w): r.hi + w + 1] = True
         return mask
+
+
+def response_coefficient(model):
+    """``c = min(t / (1 - t), (1 - rho) / rho)`` of a model's signed mean (spec 7).
+
+    ``t`` is the model's training ``negative_weight`` (0.5 when it has none or it is 0) and
+    ``rho`` its ``mass_floor`` (no cap when it has none).
+    """
+    t = float(getattr(model, "negative_weight", 0.5) or 0.5)
+    c = t / (1.0 - t) if t < 1 else np.inf
+    rho = getattr(model, "mass_floor", None)
+    if rho is not None and 0 < rho < 1:
+        c = min(c, (1.0 - rho) / rho)
+    return float(c)
+
+
+def target_negatives_for(model, start, goal, *, duration=None, n_points=None, **kwargs):
+    """A :class:`TargetNegatives` whose ``p0`` is ``model``'s lambda = 0 plan of a task.
+
+    Parameters
+    ----------
+    model : PNDMP
+        Fitted; its lambda = 0 plan (up to x = 1, no settling tail), DMP settings,
+        integrator and :func:`response_coefficient` are used.
+    start, goal : array-like of shape (n_dims,)
+    duration, n_points : optional
+        Passed to ``model.generate`` (the plans' own duration and number of points).
+    **kwargs
+        Other :class:`TargetNegatives` parameters (push, gain, window, ramp, domain,
+        direction).
+    """
+    traj = model.generate(np.asarray(start, float), np.asarray(goal, float), duration=duration,
+                          n_points=n_points, negative_weight=0.0, settle=False)
+    return TargetNegatives(np.asarray(traj.position, float), np.asarray(traj.t, float),
+                           model.settings_, c=response_coefficient(model),
+                           method=getattr(model, "integrator", "foh"), **kwargs)

@@ -6,10 +6,14 @@
 - ``mark_negative`` labels the most recent rollout negative. When no unmarked rollout is
   there yet (the mark can overtake its rollout on another topic), the next rollout arriving
   within ``mark_timeout`` seconds is marked.
-- At training time a negative rollout becomes the informative negative of spec section 7
-  (:func:`pndmp_core.dagger.informative_negative`): the rollout, extended by its plan when it
-  was cut short, displaced into the obstacle along its contact normals; a rollout without
-  contacts is used as executed.
+- At training time the negative rollouts become the target loop's negatives of spec section 7
+  (``negative_mode="target"``, the default; :func:`pndmp_ros._logic.negatives.target_negatives`):
+  the rollouts with contacts of one task are replayed, oldest first, into failure regions with
+  an integral update against the model's lambda = 0 plan, giving one negative per task that
+  replaces the previous one. ``negative_mode="informative"``: each negative rollout becomes its
+  informative negative (:func:`pndmp_core.dagger.informative_negative`), the rollout extended
+  by its plan when it was cut short, displaced into the obstacle along its contact normals. A
+  rollout without contacts is used as executed in both modes.
 - Retraining runs on a worker thread owned by this class (never on the thread that serves
   the other callbacks); concurrent requests share one run. It warm-starts from the last model
   with the demonstrations that model has not seen (:meth:`PNDMP.partial_fit`), saves the
@@ -32,7 +36,7 @@ from pndmp_core.pndmp import PNDMP
 
 from .. import conversions as cv
 from ..validation import BadInput, check_path
-from .negatives import StampCache, contacts_with_index, negative_of
+from .negatives import StampCache, contacts_with_index, negative_of, target_negatives
 
 __all__ = ["DemoCollectorCore", "Reply"]
 
@@ -70,7 +74,20 @@ class DemoCollectorCore:
     negative_push : float, default=0.5
         Displacement of an informative negative, as a fraction of the contact depth.
     negative_window : int, default=30
-        Half-width in samples of the informative negative's window.
+        Half-width in samples of the informative negative's window (and of a target loop's
+        failure region).
+    negative_mode : {"target", "informative"}, default="target"
+        How negative rollouts become training negatives (see the module docstring).
+    target_push : float, default=1.2
+        Target loop: informative displacement as a fraction of the deepest contact's depth.
+    target_gain : float, default=0.6
+        Target loop: integral gain.
+    target_ramp : int, default=60
+        Target loop: ramp (samples) of the force-domain bump.
+    target_margin : float, default=0.003
+        Target loop: clearance (m) the negatives aim for beyond the contacts' penetration
+        (the simulated demos' kinematic safety margin): without it the integral update
+        approaches contact from inside and a plan grazes for many cycles.
     mark_timeout : float, default=5.0
         Seconds a ``mark_negative`` without an unmarked rollout waits for the next one.
     log : logger-like, optional
@@ -81,7 +98,8 @@ class DemoCollectorCore:
     def __init__(self, store, *, model_path, factory=None, publish=None, frame_id="world",
                  max_poses=10000, retrain_on_negative=False, model_params=None,
                  negative_push=0.5, negative_window=30, mark_timeout=5.0, log=None,
-                 clock=time.monotonic):
+                 clock=time.monotonic, negative_mode="target", target_push=1.2,
+                 target_gain=0.6, target_ramp=60, target_margin=0.003):
         self.store = store
         self.model_path = os.path.expanduser(os.fspath(model_path))
         self.factory = factory
@@ -92,6 +110,14 @@ class DemoCollectorCore:
         self.model_params = dict(model_params or {})
         self.negative_push = float(negative_push)
         self.negative_window = int(negative_window)
+        if negative_mode not in ("target", "informative"):
+            raise ValueError(f"negative_mode must be one of 'target', 'informative', got "
+                             f"{negative_mode!r}.")
+        self.negative_mode = negative_mode
+        self.target_push = float(target_push)
+        self.target_gain = float(target_gain)
+        self.target_ramp = int(target_ramp)
+        self.target_margin = float(target_margin)
         self.mark_timeout = float(mark_timeout)
         self.log = log if log is not None else _log
         self.clock = clock
@@ -229,10 +255,30 @@ class DemoCollectorCore:
         return negative_of(demo, push=self.negative_push, window=self.negative_window,
                            duration=None if trained is None else float(trained[0].duration_))
 
-    def training_set(self):
-        """``(positives, negatives, positive_ids, negative_ids)`` from the store."""
+    def target_negatives(self, model, rows):
+        """The target loop's negatives of the stored negative ``rows`` (oldest first)."""
+        return target_negatives(model, rows, duration=float(model.duration_),
+                                push=self.target_push, gain=self.target_gain,
+                                window=self.negative_window, ramp=self.target_ramp,
+                                margin=self.target_margin)
+
+    def training_set(self, model=None):
+        """``(positives, negatives, positive_ids, negative_ids)`` from the store.
+
+        In target mode the negatives need a fitted model (its lambda = 0 plans): ``model``,
+        else the last trained one; without either they are built as informative ones. The
+        ids are then those of every negative row, not aligned with the (fewer) negatives.
+        """
         pos_rows, neg_rows = self.store.labelled()
         positives = [r.as_training_demo() for r in pos_rows]
+        if model is None and self._trained is not None:
+            model = self._trained[0]
+        if self.negative_mode == "target" and model is not None:
+            try:
+                negatives = self.target_negatives(model, neg_rows)
+                return positives, negatives, [r.id for r in pos_rows], [r.id for r in neg_rows]
+            except ValueError as exc:
+                self.log.warning(f"target negatives failed, informative ones used: {exc}")
         negatives, neg_ids = [], []
         for r in neg_rows:
             try:
@@ -290,6 +336,8 @@ class DemoCollectorCore:
                                 f"{self.model_path}")
 
     def _fit(self, positives, negatives, pos_ids, neg_ids):
+        if self.negative_mode == "target" and neg_ids:
+            return self._fit_target(positives, pos_ids, neg_ids)
         trained = self._trained
         if trained is not None:
             model, seen_pos, seen_neg = trained
@@ -302,6 +350,27 @@ class DemoCollectorCore:
                               f"+{len(new_neg)} negatives")
         model = PNDMP(**self.model_params).fit(positives, negatives)
         return model, "fresh fit"
+
+    def _fit_target(self, positives, pos_ids, neg_ids):
+        """Fit the positives (warm when possible), then refit with the target negatives."""
+        trained = self._trained
+        how = None
+        if trained is not None:
+            model, seen_pos, seen_neg = trained
+            if seen_pos <= set(pos_ids) and seen_neg <= set(neg_ids):
+                new_pos = [d for i, d in zip(pos_ids, positives) if i not in seen_pos]
+                base = PNDMP.from_dict(model.to_dict())     # never mutate the last good one
+                if new_pos:
+                    base.partial_fit(positives=new_pos)
+                how = (f"warm start, +{len(new_pos)} positives, "
+                       f"+{len(set(neg_ids) - seen_neg)} negatives")
+        if how is None:
+            base = PNDMP(**self.model_params).fit(positives)
+            how = "fresh fit"
+        _, neg_rows = self.store.labelled()
+        rows = [r for r in neg_rows if r.id in set(neg_ids)]
+        base.partial_fit(negatives=self.target_negatives(base, rows), replace_negatives=True)
+        return base, how
 
     def _emit_model(self, text):
         for listener in list(self.model_listeners):

@@ -3,6 +3,10 @@
 - :func:`negative_of` turns a stored demonstration into the negative it stands for (spec 7): an
   operator's negative as it is; a rollout, with its planned start and goal, as its informative
   negative (with contacts) or as executed, extended by its plan when it was cut short.
+- :func:`target_negatives` turns all stored negatives into the target loop's training set
+  (spec 7, "A loop that clears"): the rollouts with contacts of one task are replayed, in
+  order, into one :class:`pndmp_core.dagger.TargetNegatives` (integral update per failure
+  region against the model's lambda = 0 plan), which gives ONE negative per task.
 - :class:`StampCache` keeps what arrives before the message it belongs to (a plan before its
   rollout, contacts before their rollout), keyed by header stamp, bounded in size.
 """
@@ -10,10 +14,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from pndmp_core.dagger import Contact, informative_negative
+from pndmp_core.dagger import Contact, informative_negative, target_negatives_for
 
 __all__ = ["StampCache", "contacts_with_index", "cut_settling_tail", "nearest_index",
-           "negative_of"]
+           "negative_of", "target_negatives"]
 
 
 class StampCache:
@@ -161,4 +165,85 @@ def negative_of(demo, *, push=0.5, window=30, duration=None):
     out = {"positions": negative, "start": start, "goal": goal}
     if times is not None:
         out["times"] = times
+    return out
+
+
+def _rollout_parts(demo, duration):
+    """(times, planned, executed, start, goal, contacts) of a stored rollout, cut at x = 1."""
+    executed = demo.points
+    use_plan = (demo.plan is not None and demo.plan_times is not None
+                and len(demo.plan) > len(executed))
+    planned = demo.plan if use_plan else executed
+    times = demo.plan_times if use_plan else demo.times
+    reference = demo.plan if demo.plan is not None else executed
+    start, goal = reference[0].copy(), reference[-1].copy()
+    base = planned.copy()
+    base[: len(executed)] = executed
+    contacts = [Contact(index=int(c["index"]) if 0 <= c["index"] < len(executed)
+                        else nearest_index(executed, c["point"]),
+                        point=np.asarray(c["point"], float),
+                        normal=np.asarray(c["normal"], float), depth=float(c["depth"]))
+                for c in demo.contacts]
+    times, base = cut_settling_tail(times, base, duration)
+    contacts = [c for c in contacts if c.index < len(base)]
+    return times, base, start, goal, contacts
+
+
+def target_negatives(model, demos, *, duration=None, margin=0.0, **kwargs):
+    """The target loop's negatives for stored negative demonstrations (in store order).
+
+    Parameters
+    ----------
+    model : PNDMP
+        A fitted model whose lambda = 0 fit has seen the current positives (``p0`` of each
+        task is its lambda = 0 plan on the rollout's own time grid).
+    demos : sequence of pndmp_ros.store.Demonstration
+        The stored negatives, oldest first.
+    duration : float or None
+        The model's duration (s): rollouts are cut there (:func:`cut_settling_tail`).
+    margin : float, default=0.0
+        Clearance the negatives aim for (position units): a rollout's deficit is its deepest
+        contact's depth plus this (a robot's rollouts report penetrations, margin 0).
+    **kwargs
+        :class:`pndmp_core.dagger.TargetNegatives` parameters (push, gain, window, ramp,
+        domain, direction).
+
+    Returns
+    -------
+    list
+        Operator negatives as they are, timed rollouts without contacts as executed (extended
+        by their plan), and for each task (planned start and goal) with contacts one mapping
+        ``{"times", "positions", "start", "goal"}``: ``p0`` displaced by every failure
+        region's target. Rollouts without stamps fall back to :func:`negative_of`.
+    """
+    out, states = [], {}
+    for demo in demos:
+        if demo.source != "rollout" or not demo.contacts or (
+                demo.times is None and demo.plan_times is None):
+            out.append(negative_of(demo, duration=duration))
+            continue
+        times, base, start, goal, contacts = _rollout_parts(demo, duration)
+        if not contacts or len(times) < 3:
+            out.append(negative_of(demo, duration=duration))
+            continue
+        # one task: same grid, start and goal within 1e-3 of the path's extent (a settled
+        # plan's last point differs from plan to plan by about that)
+        tol = 1e-3 * max(float(np.max(np.ptp(base, axis=0))), 1e-12)
+        key = next((k for k, e in states.items()
+                    if len(e[1]) == len(times) and abs(e[1][-1] - times[-1]) <= 1e-9
+                    and np.allclose(e[2], start, rtol=0, atol=tol)
+                    and np.allclose(e[3], goal, rtol=0, atol=tol)), len(states))
+        entry = states.get(key)
+        if entry is None:
+            state = target_negatives_for(model, start, goal,
+                                         duration=float(times[-1] - times[0]),
+                                         n_points=len(times), **kwargs)
+            entry = states[key] = (state, times, start, goal, len(out))
+            out.append(None)           # the task's negative, filled in below
+        state = entry[0]
+        depth = max(c.depth for c in contacts)
+        state.add_failure(base, contacts, deficit=depth + float(margin))
+    for state, times, start, goal, slot in states.values():
+        out[slot] = {"times": np.asarray(times, float).copy(), "positions": state.negative(),
+                     "start": start, "goal": goal}
     return out

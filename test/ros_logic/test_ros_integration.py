@@ -5,57 +5,39 @@ nodes use and serialises each one to CDR and back with its Jazzy type. The loop:
 frame goes to the detector, whose ``bottle_pose`` is where the plan starts; demonstrations in
 -> label -> retrain -> ``model`` -> the server swaps it -> ``plan`` -> ``execute`` in the
 bridge -> a collided rollout, its contacts and (``auto_mark_collisions``) ``mark_negative``
--> the collector marks it and builds the informative negative -> retrain (warm start) -> a
+-> the collector marks it and builds the target negative -> retrain (warm start) -> a
 new model -> plan again, until a plan executes without collision (at most ``MAX_CYCLES``).
 
-The scenario is the regime in which PNDMP DAgger is expected to work: a correction that is
-small against the spread of the positive demonstrations. (Its counterparts are documented
-failures: demonstrations on both sides of an obstacle on the straight line, spec 7, where the
-mean runs through the middle; and corrections large against the spread, see
-``pndmp_sim_bridge.demos.obstacle_demo``.)
+The scenario (issue 9, section 6): the operator moves the hand 0.30 m in -x, 0.14 m above the
+cap, and always passes on the +y side of where a pillar stands, with a natural variation: arc
+widths uniform in 9-13 cm, heights in 1-4 cm (6 demonstrations per seed). The pillar (6 x 4 x
+20 cm, unmodelled) stands beside the straight line at mid-span, on the inside of the arcs; the
+open hand reaches about 10 cm from the grasp target to -y and hits its vertical edges. For each
+seed and each declared depth in ``DEPTHS`` it is placed (moved along y, Newton on the kinematic
+rollout's clearance) so that that seed's first plan penetrates it by that depth: the scenario's
+definition, not a calibration to where the loop works. Seeds ``SEEDS`` and depths were
+declared before measuring.
 
-- The operator moves the hand 0.30 m in -x, 0.14 m above the cap, and always passes on the +y
-  side of where a pillar stands, with a natural variation: arc widths uniform in 9-13 cm,
-  heights in 1-4 cm (6 demonstrations per seed).
-- The pillar (6 x 4 x 20 cm, unmodelled) stands beside the straight line at mid-span, on the
-  inside of the arcs; the open hand reaches about 10 cm from the grasp target to -y and
-  grazes its vertical edges. For each seed it is placed (moved along y, Newton on the
-  kinematic rollout's clearance) so that that seed's first plan penetrates it by ``GRAZE``.
-- Every seed in ``SEEDS`` (the first three, declared before measuring) runs the whole loop;
-  the test asserts the wiring in every cycle of every seed, that every first plan collides,
-  and that at least ``MIN_CLEARED`` of the seeds reach a collision-free plan within
-  ``MAX_CYCLES``: the loop is not robust enough to promise it for every seed.
+The collector builds the target loop's negatives (``negative_mode="target"``, spec 7): one
+negative per task, the lambda = 0 plan displaced by every failure region's integral target, as
+a force-domain bump. The trajectory server plans at its fixed ``negative_weight`` (the node
+wiring has no line search on lambda), so the shape is checked here, after the fact: the final
+plan's RMSE to the first plan (the lambda = 0 plan) outside the failure windows (contacts +-
+``WINDOW`` samples) must be at most ``SHAPE_FRACTION`` of the demonstrations' spread (RMSE
+about their mean), the bound of the DAgger guard (section 3).
 
-Measured while designing it (a sweep script over this wiring: n_components 4, lambda 0.5,
-push 0.5, kinematic playback, contact depth = penetration, no safety margin; pndmp_core at
-1bf4def, informative negatives with the contact normals as given), the pillar calibrated for
-each (seed, depth) so that the first plan penetrates by that depth, then moved by -0.2, -0.1,
-0, +0.1, +0.2 mm along y; the cycle at which the plan was collision-free, "-" = not within 6:
-
-=====  ===============  ===============  ===============  ===============  ===============
-seed   1 mm             2 mm             3 mm             5 mm             8 mm
-=====  ===============  ===============  ===============  ===============  ===============
-0      3  -  6  -  -    5  -  3  2  6    -  2  -  2  6    -  -  -  -  -    -  -  -  -  -
-1      4  2  3  3  4    3  4  3  3  3    3  3  4  3  5    6  5  -  -  -    -  -  5  6  -
-2      2  2  2  2  2    2  5  4  2  2    2  2  2  2  2    -  -  -  4  -    -  -  -  -  -
-=====  ===============  ===============  ===============  ===============  ===============
-
-Cleared within 4 cycles: 1-3 mm in 33 of 45 runs (seed 0: 5 of 15), 5-8 mm in 1 of 30
-(within 6: 5 of 30). The outcome is not a smooth function of the scene: 0.1 mm of pillar
-position can turn 2 cycles into a failure, because a refit after one negative moves the plan
-by several mm either way (seed 0, 3 mm: penetration 3.0, 6.7, 1.1, 10.0, 2.9, 39.1 mm over 6
-cycles; in the runs inspected every PNEM fit on the lambda path ended stalled). Also
-measured, not used (same grid): n_components 10 cleared 1-3 mm within 4 cycles in 22 of 45
-runs; push 2 and 4 at seed 0, 3 mm at 3 and 1 of 5 positions within 6 cycles (1 and 1 within
-4); with the normals' along-path part removed (``perpendicular=True``) 34 of 45 and 4 of 30.
-The final model's plan at lambda = 0 is the first plan again (the lambda = 0 fit sees the
-positives only) and still collides: the negatives act through lambda, which this test checks.
+The test asserts the wiring in every cycle of every run, that every first plan collides, and
+that every case clears within ``MAX_CYCLES`` with the shape bound except the cases listed in
+``MEASURED_FAILURES`` (what this code measured; docs/decisions/dagger.md), which are asserted
+to be exactly the failing ones, so that a regression and a fix both show.
 """
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 from ros_helpers import Bus, make_typestore, path_msg, plan_request
 
-from pndmp_core.dagger import Contact, informative_negative
+from pndmp_core.dagger import demos_spread
 from pndmp_perception import BottleDetector
 from pndmp_ros.store import DemoStore
 from pndmp_ros import conversions as cv
@@ -73,10 +55,16 @@ SPAN = 0.30        # m travelled in -x
 PILLAR_HALF = (0.03, 0.02, 0.10)   # m, half extents of the unmodelled pillar
 PILLAR_Z = 0.30     # m, centre height: it spans the hand's height
 PILLAR_Y0 = -0.06   # m from the straight line: where the calibration starts (clear of the hand)
-GRAZE = 0.003       # m, how deep each seed's first plan goes into the pillar
+DEPTHS = (0.003, 0.008, 0.015)   # m, how deep each seed's first plan goes into the pillar
 SEEDS = (0, 1, 2)
-MIN_CLEARED = 2     # of len(SEEDS)
-MAX_CYCLES = 4      # plan -> execute -> mark -> retrain rounds allowed to clear the pillar
+MAX_CYCLES = 6     # plan -> execute -> mark -> retrain rounds allowed to clear the pillar
+WINDOW = 30        # samples: the failure windows excluded from the shape bound
+SHAPE_FRACTION = 0.5
+MODEL = {"n_components": 4, "negative_weight": 0.5, "random_state": 0, "n_path_steps": 1,
+         "path_tol": 1e-6, "trust_region": None, "negative_covariance": "positive_scatter",
+         "n_points": 100}
+MEASURED_FAILURES = {}
+"""(seed, depth) -> why: the cases this code does not clear within MAX_CYCLES (measured)."""
 
 
 def _demos(start, goal, seed, n_demos=6, n=100, duration=2.0):
@@ -115,8 +103,7 @@ def _wire(data_dir, cap):
     server = TrajectoryServerCore(factory, negative_weight=0.5)
     collector = DemoCollectorCore(store, model_path=data_dir / "model.json", factory=factory,
                                   publish=bus.publisher("demo_collector"),
-                                  model_params={"n_components": 4, "negative_weight": 0.5,
-                                                "random_state": 0})
+                                  model_params=MODEL)
     bridge = SimBridgeNodeCore(SimBridgeCore(scene), factory,
                                publish=bus.publisher("sim_bridge"), auto_mark_collisions=True)
     detector = BottleDetectorCore(BottleDetector(), factory,
@@ -169,7 +156,7 @@ def _place_pillar(world, y):
                                                  tuple(world["pillar"]), (0.0, 0.0, 0.0, 1.0))
 
 
-def _calibrate_pillar(world, plan, depth=GRAZE, tol=2e-5):
+def _calibrate_pillar(world, plan, depth, tol=1e-4):
     """Move the pillar along y until ``plan`` penetrates it by ``depth`` (m); returns it.
 
     The clearance of the kinematic rollout (to the nearest body within 5 cm: the pillar, here)
@@ -186,29 +173,39 @@ def _calibrate_pillar(world, plan, depth=GRAZE, tol=2e-5):
     raise AssertionError(f"pillar calibration did not converge (clearance {clearance})")
 
 
-def _check_negative(world, rollout, plan, contacts):
-    """The negative the collector trains on for ``rollout`` is its informative negative."""
+def _check_negative(world, plan, contacts):
+    """The collector trains on ONE negative: the lambda = 0 plan moved into the pillar."""
     _, negatives, _, neg_ids = world["collector"].training_set()
-    assert neg_ids[-1] == rollout.id
-    push = world["collector"].negative_push
-    if len(rollout.points) < len(plan.positions):
-        expected = informative_negative(plan.positions, contacts, push=push,
-                                        executed=rollout.points)
-    else:
-        expected = informative_negative(rollout.points, contacts, push=push)
-    # ... up to the model's duration (x = 1): the settling tail is executed, not learned
+    assert len(negatives) == 1          # every rollout of the task went into one negative
     model = world["collector"]._trained[0]
+    (neg,) = negatives
+    # ... up to the model's duration (x = 1): the settling tail is executed, not learned
     keep = int(np.sum(plan.times <= model.duration_ * (1 + 1e-9)))
     assert keep < len(plan.times)
-    np.testing.assert_allclose(negatives[-1]["times"], plan.times[:keep], atol=2e-9)
-    np.testing.assert_allclose(negatives[-1]["positions"], expected[:keep], atol=1e-9)
-    np.testing.assert_array_equal(negatives[-1]["goal"], plan.positions[-1])
+    np.testing.assert_allclose(neg["times"], plan.times[:keep], atol=2e-9)
+    p0 = model.generate(neg["start"], neg["goal"], duration=float(neg["times"][-1]),
+                        n_points=keep, negative_weight=0.0, settle=False).position
+    offset = neg["positions"] - p0
+    # a force bump's response along one direction: rank one, one-signed, into the pillar (-y)
+    u, sv, _ = np.linalg.svd(offset, full_matrices=False)
+    assert sv[1] <= 1e-9 * sv[0]
+    profile = u[:, 0] * np.sign(u[np.argmax(np.abs(u[:, 0])), 0])
+    assert profile.min() >= -1e-3 * profile.max()
+    deepest = max(contacts, key=lambda c: c.depth).index
+    assert offset[deepest, 1] < 0
+    # the planned goal (the first rollout's settled plan end; later plans end within 0.1 mm)
+    np.testing.assert_allclose(neg["goal"], plan.positions[-1], atol=1e-4)
 
 
-def _dagger_over_the_bus(world, seed):
-    """Demonstrations -> label -> retrain -> (plan -> execute -> mark -> retrain)*; the plans."""
+def _dagger_over_the_bus(world, seed, depth, detected=None):
+    """Demonstrations -> label -> retrain -> (plan -> execute -> mark -> retrain)*; the plans.
+
+    ``detected``: the bottle position from an earlier run on the same scene (the camera ->
+    detector step is then skipped), else it is detected here.
+    """
     bus, f, store = world["bus"], world["factory"], world["store"]
-    detected = _detect(world)[0]
+    if detected is None:
+        detected = _detect(world)[0]
     start = detected + np.array([0.0, 0.0, HEIGHT])
     goal = start + np.array([-SPAN, 0.0, 0.0])
     for k, (t, p) in enumerate(_demos(start, goal, seed)):
@@ -220,9 +217,9 @@ def _dagger_over_the_bus(world, seed):
     assert resp.success and "fresh fit" in resp.message, resp.message
     assert world["server"].model_version == 1          # the model went over the topic
     first = cv.path_to_arrays(bus.call("plan", plan_request(f, start, goal)).plan)
-    _calibrate_pillar(world, first)
+    _calibrate_pillar(world, first, depth)
 
-    plans, collided = [], []
+    plans, collided, indices = [], [], []
     for cycle in range(1, MAX_CYCLES + 1):
         bus.now = 100.0 * cycle          # the stamp that ties plan, rollout and contacts
         plan_msg = bus.call("plan", plan_request(f, start, goal)).plan
@@ -247,12 +244,13 @@ def _dagger_over_the_bus(world, seed):
         assert len(bus.messages("mark_negative")) == n_marks + 1   # auto_mark_collisions
         assert rollout.label == "negative"
         assert len(rollout.contacts) == len(contacts_msg.poses)
-        contacts = [Contact(index=c["index"], point=np.asarray(c["point"]),
-                            normal=np.asarray(c["normal"]), depth=c["depth"])
+        contacts = [SimpleNamespace(index=c["index"], point=np.asarray(c["point"]),
+                                    normal=np.asarray(c["normal"]), depth=c["depth"])
                     for c in rollout.contacts]
         if cycle == 1:
-            # the scenario: the learned plan grazes the pillar by a few millimetres
-            assert 0.002 < max(c.depth for c in contacts) < 0.004
+            # the scenario: the learned plan penetrates the pillar by the declared depth
+            # (the clearance is calibrated; contact depths differ from it by a few tenths)
+            assert 0.5 * depth < max(c.depth for c in contacts) < 1.5 * depth
         # the contacts are on the pillar, which the hand passes on its +y side: the normals
         # point from the robot into it, to -y
         lo = world["pillar"] - np.array(PILLAR_HALF) - 0.01
@@ -260,7 +258,8 @@ def _dagger_over_the_bus(world, seed):
         for c in contacts:
             assert np.all(c.point > lo) and np.all(c.point < hi)
             assert c.normal[1] < 0
-        _check_negative(world, rollout, plan, contacts)
+        _check_negative(world, plan, contacts)
+        indices.extend(c.index for c in contacts)
 
         resp = bus.call("retrain", f.make("std_srvs/srv/Trigger_Request"))
         assert resp.success and "warm start, +0 positives, +1 negatives" in resp.message, \
@@ -268,35 +267,50 @@ def _dagger_over_the_bus(world, seed):
         assert world["server"].model_version == cycle + 1
         assert len(bus.messages("model")) == cycle + 1
 
-    return start, goal, plans, collided
+    return start, goal, plans, collided, indices, detected
+
+
+def _shape_to_first(plans, indices, spread):
+    """RMSE of the last plan to the first outside every failure window, / the demos' spread."""
+    n = min(len(plans[0].positions), len(plans[-1].positions))
+    d = np.linalg.norm(plans[-1].positions[:n] - plans[0].positions[:n], axis=1)
+    outside = np.ones(n, bool)
+    for i in indices:
+        outside[max(0, i - WINDOW): i + WINDOW + 1] = False
+    return float(np.sqrt(np.mean(d[outside] ** 2))) / spread
 
 
 def test_demonstrations_label_retrain_then_dagger_until_collision_free(tmp_path, cap):
-    outcomes = {}
+    outcomes, failed = {}, {}
+    detected = None           # one scene (the bottle does not move): detected once
     for seed in SEEDS:
-        world = _wire(tmp_path / f"seed{seed}", cap)
-        try:
-            bus, f = world["bus"], world["factory"]
-            start, goal, plans, collided = _dagger_over_the_bus(world, seed)
-            # the first plan collided: whatever cleared the pillar is the negatives ...
-            assert collided[0], f"seed {seed}: the scenario needs a first plan that collides"
-            outcomes[seed] = collided
-            if collided[-1]:
-                continue
-            n = min(len(plans[0].positions), len(plans[-1].positions))
-            assert np.abs(plans[-1].positions[:n] - plans[0].positions[:n]).max() > 1e-3
-            # ... acting through lambda: the last model at negative_weight 0 (its lambda = 0
-            # fit sees the positives only) plans the first, colliding path again
-            world["server"].set_negative_weight(0.0)
+        for depth in DEPTHS:
+            world = _wire(tmp_path / f"seed{seed}-{depth}", cap)
             try:
-                plain = cv.path_to_arrays(bus.call("plan", plan_request(f, start, goal)).plan)
+                bus, f = world["bus"], world["factory"]
+                start, goal, plans, collided, indices, detected = _dagger_over_the_bus(
+                    world, seed, depth, detected)
+                # the first plan collided: whatever cleared the pillar is the negatives ...
+                assert collided[0], f"seed {seed}: the scenario needs a first plan that collides"
+                spread = demos_spread(_demos(start, goal, seed), len(plans[0].positions))
+                shape = _shape_to_first(plans, indices, spread)
+                outcomes[(seed, depth)] = (len(collided), not collided[-1], round(shape, 2))
+                if collided[-1] or shape > SHAPE_FRACTION:
+                    failed[(seed, depth)] = outcomes[(seed, depth)]
+                    continue
+                # ... acting through lambda: the last model at negative_weight 0 (its lambda = 0
+                # fit sees the positives only) plans the first, colliding path again
+                world["server"].set_negative_weight(0.0)
+                try:
+                    plain = cv.path_to_arrays(
+                        bus.call("plan", plan_request(f, start, goal)).plan)
+                finally:
+                    world["server"].set_negative_weight(0.5)
+                np.testing.assert_allclose(plain.positions, plans[0].positions, atol=1e-9)
+                world["scene"].reset_robot()
+                assert not world["sim"].execute(plain).success  # played without publishing
             finally:
-                world["server"].set_negative_weight(0.5)
-            np.testing.assert_allclose(plain.positions, plans[0].positions, atol=1e-9)
-            world["scene"].reset_robot()
-            assert not world["sim"].execute(plain).success     # played without publishing
-        finally:
-            _close(world)
-    cleared = [seed for seed, c in outcomes.items() if not c[-1]]
-    assert len(cleared) >= MIN_CLEARED, \
-        f"collision-free within {MAX_CYCLES} cycles for seeds {cleared} only: {outcomes}"
+                _close(world)
+    assert set(failed) == set(MEASURED_FAILURES), \
+        f"cases not cleared within {MAX_CYCLES} cycles with the shape bound: {failed}; " \
+        f"all (cycles, cleared, shape / spread): {outcomes}"
