@@ -231,9 +231,9 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
             d = plan[:end] - state.p0
             shape_p0 = (float(np.sqrt(np.mean(np.sum(d[mask] ** 2, axis=1))))
                         if np.any(mask) else 0.0)
-        refit_time, search = 0.0, None
+        refit_time, refit_cpu, search = 0.0, 0.0, None
         if not done:
-            t_refit = time.perf_counter()
+            t_refit, c_refit = time.perf_counter(), time.process_time()
             if target and outcome.contacts:
                 neg = _target_failure(state, constraints, plan[:end], outcome, need_factor)
                 negatives.append({"times": np.asarray(traj.t, dtype=float)[:end].copy(),
@@ -268,6 +268,7 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
                 model.partial_fit(negatives=[negatives[-1]])
             previous_plan, previous_depth = plan, _max_depth(outcome.contacts)
             refit_time = time.perf_counter() - t_refit
+            refit_cpu = time.process_time() - c_refit
         lam_used = getattr(traj, "negative_weight", None)
         if lam_used is None:
             lam_used = query if query is not None else getattr(model, "negative_weight", None)
@@ -278,7 +279,7 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
             wall_time=time.perf_counter() - t0, trajectory=traj,
             negative_weight=lam_used if target else query,
             outcome=outcome, query_lambda=lam_used, shape_to_p0=shape_p0,
-            refit_time=refit_time, line_search=search,
+            refit_time=refit_time, refit_cpu_time=refit_cpu, line_search=search,
             n_regions=len(state.regions) if state is not None else 0)
         records.append(record)
         logger.info("dagger iteration %d: success=%s min_clearance=%.4g shape_rmse=%.4g "

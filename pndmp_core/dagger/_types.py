@@ -110,7 +110,10 @@ class IterationRecord:
         RMSE to the lambda = 0 plan outside every failure window so far (``nan`` when the
         loop does not compute it).
     refit_time : float
-        Seconds spent refitting after this rollout (0 when it was the last one).
+        Seconds (wall) spent refitting after this rollout, the guard's line search included
+        (0 when it was the last one).
+    refit_cpu_time : float
+        The same in CPU seconds of this process (``time.process_time``).
     line_search : object or None
         The guard's :class:`~pndmp_core.dagger.LineSearchResult` that chose the NEXT query.
     n_regions : int
@@ -129,6 +132,7 @@ class IterationRecord:
     query_lambda: Optional[float] = None
     shape_to_p0: float = float("nan")
     refit_time: float = 0.0
+    refit_cpu_time: float = 0.0
     line_search: Any = None
     n_regions: int = 0
 

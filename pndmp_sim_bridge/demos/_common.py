@@ -63,7 +63,8 @@ def _record(r, frame):
             "contact_links": sorted(set(o.info.get("contact_links", []))),
             "contact_obstacles": sorted(set(o.info.get("contact_obstacles", []))),
             "shape_rmse": r.shape_rmse, "wall_time": r.wall_time,
-            "refit_time": r.refit_time, "shape_to_p0": r.shape_to_p0,
+            "refit_time": r.refit_time, "refit_cpu_time": r.refit_cpu_time,
+            "shape_to_p0": r.shape_to_p0,
             "negative_weight": r.negative_weight, "query_lambda": r.query_lambda,
             "path": world}
 

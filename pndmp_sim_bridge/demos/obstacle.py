@@ -45,9 +45,10 @@ OBSTACLE_PENETRATION = 0.01  # m, how far the obstacle's top reaches into the pl
 
 
 MODEL_SETTINGS = dict(trust_region=None, negative_covariance="positive_scatter",
-                      init="phase_bins")
+                      init="phase_bins", n_path_steps=1, path_tol=1e-6)
 """PNDMP settings of the target loop (spec 7): no trust region (it caps the lift at about
-8-10 mm here), the positives' scatter about the signed mean, phase-binned initialisation."""
+8-10 mm here), the positives' scatter about the signed mean, phase-binned initialisation, and
+one PNEM fit on the lambda path at tol 1e-6 (the experiments' setting; a refit's cost)."""
 
 
 def obstacle_demo(out_dir=None, seed=0, max_iter=6, *, gui=False, negative_weight=0.6,

@@ -333,3 +333,53 @@ def test_bad_rollouts_and_contacts_are_refused(collector, factory, store):
                                                "depth": 0.0}], frame_id="world", stamp=1.0)
     assert not collector.on_rollout_contacts(bad).ok
     assert store.counts()["total"] == 0
+
+
+def test_target_mode_replays_the_task_rollouts_into_one_negative(collector, factory, store):
+    from pndmp_core.dagger import target_negatives_for
+    assert collector.negative_mode == "target"
+    _add_demos(collector, factory)
+    assert collector.retrain().ok
+    t, p = demo(0)
+    contacts = [{"point": p[i], "normal": [0.0, 0.0, -1.0], "depth": 0.01} for i in (45, 50, 55)]
+    for k, stamp in enumerate((200.0, 201.0)):
+        _rollout(factory, collector, stamp=stamp, contacts=contacts)
+        assert collector.mark_negative().ok
+        reply = collector.retrain()
+        assert reply.ok and "warm start, +0 positives, +1 negatives" in reply.message
+        _, negatives, _, neg_ids = collector.training_set()
+        assert len(neg_ids) == k + 1 and len(negatives) == 1     # one negative per task
+        model = collector._trained[0]
+        assert len(model.negative_samples_) == 1                # replaced, not added
+    # independent of the collector: replay both failures into one target state by hand
+    state = target_negatives_for(model, p[0], p[-1], duration=float(t[-1]), n_points=len(t),
+                                 push=collector.target_push, gain=collector.target_gain,
+                                 window=collector.negative_window, ramp=collector.target_ramp)
+    from pndmp_core.dagger import Contact
+    cs = [Contact(i, p[i], np.array([0.0, 0.0, -1.0]), 0.01) for i in (45, 50, 55)]
+    for _ in range(2):
+        state.add_failure(p, cs, deficit=0.01 + collector.target_margin)
+    (neg,) = negatives
+    np.testing.assert_allclose(neg["positions"], state.negative(), atol=1e-12)
+    # the negative goes into the obstacle (-z) from the lambda = 0 plan, not from the rollout
+    assert neg["positions"][50, 2] < state.p0[50, 2] - 0.01
+
+
+def test_informative_mode_keeps_one_negative_per_rollout(store, factory, tmp_path):
+    c = DemoCollectorCore(store, model_path=tmp_path / "m.json", factory=factory,
+                          model_params=PARAMS, negative_mode="informative")
+    try:
+        _add_demos(c, factory)
+        assert c.retrain().ok
+        contact = {"point": demo(0)[1][50], "normal": [0.0, 0.0, -1.0], "depth": 0.01}
+        for stamp in (200.0, 201.0):
+            _rollout(factory, c, stamp=stamp, contacts=[contact])
+            assert c.mark_negative().ok
+        _, negatives, _, neg_ids = c.training_set()
+        assert len(negatives) == len(neg_ids) == 2
+        assert c.retrain().ok and len(c._trained[0].negative_samples_) == 2
+    finally:
+        c.shutdown()
+    with pytest.raises(ValueError, match="negative_mode must be one of 'target', "
+                                         "'informative', got 'plan'."):
+        DemoCollectorCore(store, model_path=tmp_path / "m.json", negative_mode="plan")

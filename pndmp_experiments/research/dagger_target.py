@@ -1,0 +1,125 @@
+"""Measurements of the DAgger target loop (docs/decisions/dagger.md): one table per scenario.
+
+Scenarios: ``obstacle2d`` (the four circle cases of :mod:`pndmp_experiments.obstacle2d`, seed
+0, 8 positives, K = 8), ``one-sided`` (the one-sided arcs of ``test/core/test_dagger_targets``
+with an obstacle inside the arcs), ``obstacle3d`` (``pndmp demo obstacle`` seeds). Per case:
+cleared, iterations, final clearance, shape RMSE to the nearest positive and its ratio to the
+demos' spread (RMSE about their mean), RMSE to the lambda = 0 plan outside the failure windows,
+wall and CPU time per iteration and per refit (refit = partial_fit + line search). Usage::
+
+    python -m pndmp_experiments.research.dagger_target obstacle2d [--dagger "{...}"]
+    python -m pndmp_experiments.research.dagger_target obstacle3d --seeds 0,1,2,3,4
+"""
+import argparse
+import ast
+import time
+import warnings
+
+import numpy as np
+
+from pndmp_core.dagger import dagger, demos_spread
+
+
+def _row(name, res, spread, cpu_total, _unused):
+    last = res.iterations[-1]
+    n = res.n_iter
+    refits = max(1, n - 1)
+    return (f"{name:22s} {'yes' if res.success else 'no ':3s} {n:2d} "
+            f"{last.min_clearance:9.4g} {last.shape_rmse:9.4g} {last.shape_rmse / spread:5.2f} "
+            f"{last.shape_to_p0 / spread:5.2f} "
+            f"{np.mean([r.wall_time for r in res.iterations]):6.2f} "
+            f"{cpu_total / n:6.2f} "
+            f"{np.sum([r.refit_time for r in res.iterations]) / refits:6.2f} "
+            f"{np.sum([r.refit_cpu_time for r in res.iterations]) / refits:6.2f} "
+            f"lambda {[round(r.query_lambda, 2) for r in res.iterations]} "
+            f"clearance {[round(float(r.min_clearance), 4) for r in res.iterations]}")
+
+
+HEADER = ("case                   ok? it clearance shape_rmse ratio toP0r wall/it cpu/it "
+          "refit/it(wall)")
+
+
+def obstacle2d(dagger_kwargs, model_kwargs):
+    from pndmp_experiments.executors import CircleObstacleExecutor
+    from pndmp_experiments.obstacle2d import CASES, GOAL, START, fit_pndmp, obstacle_task
+    pos = obstacle_task(0, 8, 200)
+    spread = demos_spread(pos, 200)
+    print(f"obstacle2d: spread {spread:.4g}\n{HEADER}")
+    for center, radius in CASES:
+        kw = dict(covariance_cap=None, trust_region=None, negative_covariance="positive_scatter")
+        kw.update(model_kwargs)
+        model = fit_pndmp(pos, negative_weight=0.6, n_components=8, seed=0, n_points=200,
+                          model_kwargs=kw)
+        t0 = time.process_time()
+        res = dagger(model, START, GOAL, CircleObstacleExecutor(center, radius, margin=0.1),
+                     max_iter=8, shape_bound=1.5, positives_for_shape=pos, **dagger_kwargs)
+        print(_row(f"{center} r={radius}", res, spread, time.process_time() - t0, None))
+
+
+def one_sided(dagger_kwargs, model_kwargs):
+    from pndmp_core.pndmp import PNDMP
+    from pndmp_experiments.executors import CircleObstacleExecutor
+    x = np.linspace(0.0, 1.0, 200)
+    u = x ** 3 * (10 - 15 * x + 6 * x ** 2)
+    pos = [(2.0 * x, np.column_stack([10 * u, (1.5 + 0.1 * i) * np.sin(np.pi * u)]))
+           for i in range(5)]
+    spread = demos_spread(pos, 200)
+    print(f"one-sided: spread {spread:.4g}\n{HEADER}")
+    for center, radius in (((5.0, 1.3), 0.5),):
+        kw = dict(negative_weight=0.6, n_points=200, n_path_steps=1, path_tol=1e-6,
+                  trust_region=None, negative_covariance="positive_scatter")
+        kw.update(model_kwargs)
+        model = PNDMP(6, **kw).fit(pos)
+        t0 = time.process_time()
+        res = dagger(model, np.zeros(2), np.array([10.0, 0.0]),
+                     CircleObstacleExecutor(center, radius, margin=0.1), max_iter=6,
+                     positives_for_shape=pos, **dagger_kwargs)
+        print(_row(f"{center} r={radius}", res, spread, time.process_time() - t0, None))
+
+
+def obstacle3d(seeds, dagger_kwargs, model_kwargs):
+    from pndmp_sim_bridge._frame import TaskFrame
+    from pndmp_sim_bridge._scene import SceneConfig
+    from pndmp_sim_bridge.demos import obstacle_demo, reach_demonstrations
+    print("obstacle3d (m)\n" + HEADER)
+    for seed in seeds:
+        demos = reach_demonstrations(6, seed, SceneConfig())
+        spread = demos_spread([TaskFrame(p[0], p[-1]).to_task(p) for _, p in demos], 200)
+        t0 = time.process_time()
+        r = obstacle_demo(None, seed=seed, max_iter=8, model_kwargs=model_kwargs or None,
+                          dagger_kwargs=dagger_kwargs or None)
+        cpu = time.process_time() - t0
+        its = r["iterations"]
+        last = its[-1]
+        n = len(its)
+        print(f"seed {seed:<17d} {'yes' if r['success'] else 'no ':3s} {n:2d} "
+              f"{last['min_clearance']:9.4g} {last['shape_rmse']:9.4g} "
+              f"{last['shape_rmse'] / spread:5.2f} {last['shape_to_p0'] / spread:5.2f} "
+              f"{np.mean([i['wall_time'] for i in its]):6.2f} {cpu / (n + 1):6.2f} "
+              f"{np.sum([i['refit_time'] for i in its]) / max(1, n - 1):6.2f} "
+              f"{np.sum([i['refit_cpu_time'] for i in its]) / max(1, n - 1):6.2f} "
+              f"lambda {[round(i['query_lambda'], 2) for i in its]} "
+              f"clearance {[round(1e3 * i['min_clearance'], 1) for i in its]} mm; "
+              f"lambda=0 clearance "
+              f"{1e3 * r['baseline_lambda0']['iterations'][0]['min_clearance']:.1f} mm")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("scenario", choices=["obstacle2d", "one-sided", "obstacle3d"])
+    ap.add_argument("--seeds", default="0,1,2,3,4")
+    ap.add_argument("--dagger", default="{}", help="extra dagger keyword arguments (literal)")
+    ap.add_argument("--model", default="{}", help="extra PNDMP settings (literal)")
+    args = ap.parse_args(argv)
+    dk, mk = ast.literal_eval(args.dagger), ast.literal_eval(args.model)
+    warnings.simplefilter("ignore")
+    if args.scenario == "obstacle2d":
+        obstacle2d(dk, mk)
+    elif args.scenario == "one-sided":
+        one_sided(dk, mk)
+    else:
+        obstacle3d([int(s) for s in args.seeds.split(",")], dk, mk)
+
+
+if __name__ == "__main__":
+    main()
