@@ -156,19 +156,18 @@ def _place_pillar(world, y):
                                                  tuple(world["pillar"]), (0.0, 0.0, 0.0, 1.0))
 
 
-def _calibrate_pillar(world, plan, depth, tol=1e-4):
-    """Move the pillar along y until ``plan`` penetrates it by ``depth`` (m); returns it.
+def _calibrate_pillar(world, plan, depth, y=PILLAR_Y0, tol=1e-4):
+    """Move the pillar along y until ``plan`` penetrates it by ``depth`` (m); returns its y.
 
     The clearance of the kinematic rollout (to the nearest body within 5 cm: the pillar, here)
-    falls one for one as the pillar moves to +y, towards the hand: Newton steps.
+    falls one for one as the pillar moves to +y, towards the hand: Newton steps from ``y``.
     """
-    y = PILLAR_Y0
     for _ in range(30):
         _place_pillar(world, y)
         world["scene"].reset_robot()
         clearance = world["sim"].execute(plan).min_clearance     # played, not published
         if abs(clearance + depth) < tol:
-            return clearance
+            return y
         y += clearance + depth
     raise AssertionError(f"pillar calibration did not converge (clearance {clearance})")
 
@@ -197,11 +196,12 @@ def _check_negative(world, plan, contacts):
     np.testing.assert_allclose(neg["goal"], plan.positions[-1], atol=1e-4)
 
 
-def _dagger_over_the_bus(world, seed, depth, detected=None):
+def _dagger_over_the_bus(world, seed, depth, detected=None, pillar_y=PILLAR_Y0):
     """Demonstrations -> label -> retrain -> (plan -> execute -> mark -> retrain)*; the plans.
 
     ``detected``: the bottle position from an earlier run on the same scene (the camera ->
-    detector step is then skipped), else it is detected here.
+    detector step is then skipped), else it is detected here. ``pillar_y``: where the pillar
+    calibration starts.
     """
     bus, f, store = world["bus"], world["factory"], world["store"]
     if detected is None:
@@ -217,7 +217,7 @@ def _dagger_over_the_bus(world, seed, depth, detected=None):
     assert resp.success and "fresh fit" in resp.message, resp.message
     assert world["server"].model_version == 1          # the model went over the topic
     first = cv.path_to_arrays(bus.call("plan", plan_request(f, start, goal)).plan)
-    _calibrate_pillar(world, first, depth)
+    pillar_y = _calibrate_pillar(world, first, depth, pillar_y)
 
     plans, collided, indices = [], [], []
     for cycle in range(1, MAX_CYCLES + 1):
@@ -267,7 +267,7 @@ def _dagger_over_the_bus(world, seed, depth, detected=None):
         assert world["server"].model_version == cycle + 1
         assert len(bus.messages("model")) == cycle + 1
 
-    return start, goal, plans, collided, indices, detected
+    return start, goal, plans, collided, indices, detected, pillar_y
 
 
 def _shape_to_first(plans, indices, spread):
@@ -284,12 +284,16 @@ def test_demonstrations_label_retrain_then_dagger_until_collision_free(tmp_path,
     outcomes, failed = {}, {}
     detected = None           # one scene (the bottle does not move): detected once
     for seed in SEEDS:
+        pillar_y = PILLAR_Y0
         for depth in DEPTHS:
             world = _wire(tmp_path / f"seed{seed}-{depth}", cap)
             try:
                 bus, f = world["bus"], world["factory"]
-                start, goal, plans, collided, indices, detected = _dagger_over_the_bus(
-                    world, seed, depth, detected)
+                start, goal, plans, collided, indices, detected, y = _dagger_over_the_bus(
+                    world, seed, depth, detected, pillar_y)
+                # the same seed's first plan is the same: the next depth starts from here
+                pillar_y = y + (DEPTHS[DEPTHS.index(depth) + 1] - depth
+                                if depth != DEPTHS[-1] else 0.0)
                 # the first plan collided: whatever cleared the pillar is the negatives ...
                 assert collided[0], f"seed {seed}: the scenario needs a first plan that collides"
                 spread = demos_spread(_demos(start, goal, seed), len(plans[0].positions))
@@ -299,7 +303,8 @@ def test_demonstrations_label_retrain_then_dagger_until_collision_free(tmp_path,
                     failed[(seed, depth)] = outcomes[(seed, depth)]
                     continue
                 # ... acting through lambda: the last model at negative_weight 0 (its lambda = 0
-                # fit sees the positives only) plans the first, colliding path again
+                # fit sees the positives only) plans the first, colliding path again (the
+                # playback is deterministic: that plan collided in cycle 1)
                 world["server"].set_negative_weight(0.0)
                 try:
                     plain = cv.path_to_arrays(
@@ -307,10 +312,11 @@ def test_demonstrations_label_retrain_then_dagger_until_collision_free(tmp_path,
                 finally:
                     world["server"].set_negative_weight(0.5)
                 np.testing.assert_allclose(plain.positions, plans[0].positions, atol=1e-9)
-                world["scene"].reset_robot()
-                assert not world["sim"].execute(plain).success  # played without publishing
             finally:
                 _close(world)
+    print("\n(seed, depth m): (cycles, cleared, final shape / demos' spread)")  # pytest -s
+    for case, outcome in outcomes.items():
+        print(case, outcome)
     assert set(failed) == set(MEASURED_FAILURES), \
         f"cases not cleared within {MAX_CYCLES} cycles with the shape bound: {failed}; " \
         f"all (cycles, cleared, shape / spread): {outcomes}"
