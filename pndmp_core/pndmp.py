@@ -367,10 +367,6 @@ class PNDMP:
         and warm-started from its current parameters otherwise; the PNEM fits along the path
         are then redone by continuation from it with all negatives.
 
-        With ``replace_negatives=True`` the given ``negatives`` replace the whole negative set
-        instead of being added to it (the DAgger loop's target negatives: one per failure
-        region, a new one replacing the old); the positives are still added.
-
         Parameters
         ----------
         positives, negatives : sequence of demonstrations, default=()
@@ -378,7 +374,9 @@ class PNDMP:
         dt : float or None, default=None
             Sampling step in seconds of demonstrations given without times.
         replace_negatives : bool, default=False
-            Replace the negative set by ``negatives`` instead of adding them.
+            The given ``negatives`` replace the whole negative set instead of being added to
+            it (the DAgger target loop: one negative per task, a new one replacing the old);
+            the positives are still added.
 
         Returns
         -------
