@@ -41,6 +41,7 @@ import numpy as np
 
 from pndmp_core.dagger import dagger
 from pndmp_core.model_io import to_jsonable
+from pndmp_sim_bridge.demos.obstacle import MODEL_SETTINGS as OBSTACLE_DEMO_SETTINGS
 
 from ._common import (Progress, parallel_map, pyplot, save_figure, shape_of, summary,
                       write_result)
@@ -144,10 +145,9 @@ def oracle_method(case, *, max_iter, report, name, n_points=200):
                                  wall_time_s=out["wall_time"])])
 
 
-TARGET_MODEL_SETTINGS = dict(trust_region=None, negative_covariance="positive_scatter",
-                             init="phase_bins")
-"""PNDMP settings of the target loop on top of each scenario's (spec 7: no trust region, the
-positives' scatter about the signed mean, phase-binned initialisation)."""
+TARGET_MODEL_SETTINGS = dict(OBSTACLE_DEMO_SETTINGS)
+"""PNDMP settings of the target loop on top of each scenario's: the obstacle demo's (spec 7: no
+trust region, the positives' scatter about the signed mean, phase-binned initialisation)."""
 
 METHODS = {
     "PNDMP target": functools.partial(pndmp_method, negative="target", name="PNDMP target",

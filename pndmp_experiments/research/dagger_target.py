@@ -78,8 +78,7 @@ def one_sided(dagger_kwargs, model_kwargs):
 
 
 def obstacle3d(seeds, dagger_kwargs, model_kwargs):
-    from pndmp_sim_bridge._frame import TaskFrame
-    from pndmp_sim_bridge._scene import SceneConfig
+    from pndmp_sim_bridge import SceneConfig, TaskFrame
     from pndmp_sim_bridge.demos import obstacle_demo, reach_demonstrations
     print("obstacle3d (m)\n" + HEADER)
     for seed in seeds:

@@ -105,7 +105,8 @@ def test_demo_obstacle_through_the_command_line(tmp_path, capfd, caplog):
     assert code == 1
     saved = json.loads((tmp_path / "obstacle.json").read_text())
     assert (tmp_path / "obstacle_trajectories.png").stat().st_size > 0
-    assert saved["status"] == saved["baseline_lambda0"]["status"] == "max_iter"
+    assert saved["status"] == "max_iter"
+    assert saved["baseline_lambda0"]["status"] == "collision"      # executed once: it repeats
     assert len(saved["iterations"]) == len(saved["baseline_lambda0"]["iterations"]) == 1
     # stderr: exactly the two progress lines, one per phase
     lines = err.splitlines()
