@@ -99,7 +99,9 @@ def run_baseline(out_dir, seed=0, repeats=None, *, letters=LETTERS, cases=CASES,
     records = []
     drawings = {}
     positives = obstacle_task(seed, 8, n_points)
-    pn_model_kwargs = VARIANTS["informative"][0]
+    # both methods get the headline variant's negatives (informative: TLFSD cannot take the
+    # target loop's replaced negatives)
+    pn_model_kwargs, dagger_kwargs = VARIANTS["informative"]
     with Progress(progress, 2 * len(cases) + 2 * len(letters), "baseline") as bar:
         for center, radius in cases:
             for method in METHODS:
@@ -114,7 +116,8 @@ def run_baseline(out_dir, seed=0, repeats=None, *, letters=LETTERS, cases=CASES,
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore")
                     res = dagger(model, START, GOAL, executor, max_iter=max_iter,
-                                 shape_bound=shape_bound, positives_for_shape=positives)
+                                 shape_bound=shape_bound, positives_for_shape=positives,
+                                 **dagger_kwargs)
                 final = res.iterations[-1].trajectory
                 rec = dict(task="obstacle2d", case=f"({center[0]:g}, {center[1]:g}) r={radius:g}",
                            method=method, success=res.success, status=res.status,

@@ -15,6 +15,11 @@ def published():
     return []
 
 
+def _models(published):
+    """The messages published on ``model`` (the collector also publishes markers)."""
+    return [msg for name, msg in published if name == "model"]
+
+
 def _collector(store, factory, published, model_path, **kw):
     return DemoCollectorCore(store, model_path=model_path, factory=factory,
                              publish=lambda name, msg: published.append((name, msg)),
@@ -39,7 +44,7 @@ def test_failed_retrain_keeps_the_last_good_model_everywhere(store, factory, tmp
         assert first.ok and "fresh fit" in first.message, first.message
         saved = path.read_bytes()
         record = store.latest_model()
-        assert len(published) == len(told) == 1
+        assert len(_models(published)) == len(told) == 1
         # A positive whose clock runs backwards arrives through the store (as an import
         # by `pndmp store import` would), not through the validated topic.
         t, p = demo(7, n=60)
@@ -51,7 +56,7 @@ def test_failed_retrain_keeps_the_last_good_model_everywhere(store, factory, tmp
         assert path.read_bytes() == saved                      # the file
         assert [f for f in os.listdir(path.parent) if f.startswith(".tmp-")] == []
         assert store.latest_model() == record                  # the store's record
-        assert len(published) == len(told) == 1                # nothing published
+        assert len(_models(published)) == len(told) == 1       # nothing published
         # still serving, and the next retrain warm-starts from the last good model
         assert c.on_demonstration(path_msg(factory, *demo(4, n=60), stamp=20.0)).ok
         assert c.label(True).ok
@@ -59,7 +64,7 @@ def test_failed_retrain_keeps_the_last_good_model_everywhere(store, factory, tmp
         again = c.retrain()
         assert again.ok and "warm start, +1 positives, +0 negatives" in again.message, \
             again.message
-        assert len(published) == len(told) == 2
+        assert len(_models(published)) == len(told) == 2
     finally:
         c.shutdown()
 
@@ -75,7 +80,7 @@ def test_failed_first_fit_writes_and_publishes_nothing(store, factory, tmp_path,
         c.shutdown()
     assert not reply.ok and reply.message.startswith("retrain failed, model unchanged: ")
     assert "n_components" in reply.message
-    assert not path.exists() and store.latest_model() is None and published == []
+    assert not path.exists() and store.latest_model() is None and _models(published) == []
 
 
 def test_unwritable_model_folder_fails_the_retrain(store, factory, tmp_path, published):
@@ -89,5 +94,5 @@ def test_unwritable_model_folder_fails_the_retrain(store, factory, tmp_path, pub
         c.shutdown()
     assert not reply.ok and reply.message.startswith("retrain failed, model unchanged: ")
     assert "not-a-folder" in reply.message
-    assert store.latest_model() is None and published == []
+    assert store.latest_model() is None and _models(published) == []
     assert (tmp_path / "not-a-folder").read_text().startswith("a file")
