@@ -14,6 +14,15 @@ loop repeats the same failure (spec 7, prototype: 0 of 8 cases cleared). A negat
 where the failure is, so the rollout is displaced *into* the obstacle along the contact normal,
 smoothly over a wide window around the contact, and PNEM pushes the model the other way.
 
+The default, ``dagger(..., negative="target")``, is the loop that converges (spec 7, "A loop
+that clears"): target negatives relative to the lambda = 0 plan ``p0``, an integral update of
+the target per failure region (:class:`TargetNegatives`), one negative that replaces the last
+(``PNDMP.partial_fit(replace_negatives=True)``), contact normals projected across the path,
+force-domain bumps whose DMP response is the wanted offset, and a line search on the query
+lambda against the contacts kept as constraints with a shape bound relative to ``p0``
+(:func:`lambda_line_search`). ``negative="informative"`` is the loop above, kept as the
+measured alternative.
+
 The :class:`Executor` protocol is what a simulator (``pndmp_sim_bridge.PandaExecutor``), a ROS
 operator, or the 2-D :class:`CircleObstacleExecutor` here implement.
 
