@@ -142,9 +142,14 @@ class GMRConditioner:
             z2 = np.einsum("jkn,jkn->kn", z, z)
         log_joint = self.log_norm_in[:, None] - 0.5 * z2              # (K, n)
         top = np.max(log_joint, axis=0)
-        with np.errstate(under="ignore"):
-            log_norm = top + np.log(np.exp(log_joint - top).sum(axis=0))
-        return log_joint - log_norm, diff
+        empty = np.isneginf(top)        # no component has any weight there: uniform, not NaN
+        shift = np.where(empty, 0.0, top)
+        with np.errstate(under="ignore", divide="ignore"):
+            log_norm = shift + np.log(np.exp(log_joint - shift).sum(axis=0))
+        log_resp = log_joint - np.where(empty, 0.0, log_norm)
+        if np.any(empty):
+            log_resp[:, empty] = -np.log(log_joint.shape[0])
+        return log_resp, diff
 
     def responsibilities(self, X_in):
         """Responsibilities ``h_k(x)`` for trusted input of shape (n, n_in) -> (n, K)."""

@@ -108,11 +108,12 @@ def test_demo_obstacle_through_the_command_line(tmp_path, capfd, caplog):
     assert saved["status"] == "max_iter"
     assert saved["baseline_lambda0"]["status"] == "collision"      # executed once: it repeats
     assert len(saved["iterations"]) == len(saved["baseline_lambda0"]["iterations"]) == 1
-    # stderr: exactly the two progress lines, one per phase
+    # stderr: one progress line per iteration of each phase, and the baseline says it repeats
     lines = err.splitlines()
-    assert len(lines) == 2, err
+    assert len(lines) == 3, err
     assert lines[0].startswith("[obstacle] iteration 1: collision")
     assert lines[1].startswith("[obstacle, lambda=0] iteration 1: collision")
+    assert lines[2].startswith("[obstacle, lambda=0] the plan repeats at every iteration")
     assert not [r for r in caplog.records
                 if r.name == "pndmp_core.dagger" and r.levelno == logging.INFO]
     # stdout: the summary table only, its clearance the saved one

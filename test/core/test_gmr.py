@@ -189,3 +189,23 @@ def test_blocked_prediction_of_many_queries_matches_small_batches(rng, mixture_f
     assert_allclose(c, np.concatenate([p[1] for p in pieces]), rtol=1e-14, atol=1e-14)
     pkg = gmr_pkg.GMM(5, priors=w, means=mu, covariances=cov).predict([0], X)
     assert_allclose(mean, pkg, rtol=1e-10, atol=1e-10)
+
+
+def test_responsibilities_of_rows_without_weight_are_uniform_not_nan():
+    """log-sum-exp over components where every term is -inf gives uniform responsibilities."""
+    from scipy.special import logsumexp
+
+    from pndmp_core.gmr import GMRConditioner
+
+    means_in = np.array([[0.0], [1.0]])
+    prec = np.ones((2, 1, 1))
+    coef = np.zeros((2, 1, 1))
+    cov = np.ones((2, 1, 1))
+    means_out = np.zeros((2, 1))
+    x = np.array([[0.2], [3.0]])
+    dead = GMRConditioner(np.array([-np.inf, -np.inf]), means_in, means_out, prec, coef, cov)
+    np.testing.assert_array_equal(dead.responsibilities(x), np.full((2, 2), 0.5))
+    live = GMRConditioner(np.log([0.3, 0.7]), means_in, means_out, prec, coef, cov)
+    log_joint = np.log([0.3, 0.7])[:, None] - 0.5 * (x[:, 0][None, :] - means_in) ** 2
+    expected = np.exp(log_joint - logsumexp(log_joint, axis=0)).T
+    np.testing.assert_allclose(live.responsibilities(x), expected, rtol=1e-12)
