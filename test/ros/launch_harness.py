@@ -68,7 +68,8 @@ class Launch:
 
     def wait_ready(self, timeout=120.0):
         """Wait until each of the four nodes logged ``ready:``."""
-        return all(self.wait_for(rf"\[{node}\]: ready:", timeout=timeout) for node in NODES)
+        # the logger name is "<namespace>.<node>"
+        return all(self.wait_for(rf"[\[.]{node}\]: ready:", timeout=timeout) for node in NODES)
 
     def interrupt_group(self, times=1, gap=0.1):
         """Send SIGINT to the whole process group ``times`` times, ``gap`` s apart."""

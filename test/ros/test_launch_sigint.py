@@ -6,6 +6,7 @@ alone (each node gets one, from launch), to the group (each node gets two), and 
 twice in a row (three or more). Skipped where rclpy or the ``ros2`` command is missing.
 """
 import os
+import re
 import shutil
 import tempfile
 
@@ -41,6 +42,6 @@ def test_sigint_stops_every_node_cleanly(how):
     assert "Traceback" not in output, output
     assert "KeyboardInterrupt" not in output and "ExternalShutdownException" not in output
     # the collector closed its store: the WAL was checkpointed into pndmp.db
-    assert "[demo_collector]: store " in output and " closed" in output, output
+    assert re.search(r"\.demo_collector\]: store \S+pndmp\.db closed", output), output
     wal = os.path.join(data_dir, "pndmp.db-wal")
     assert not os.path.exists(wal) or os.path.getsize(wal) == 0
