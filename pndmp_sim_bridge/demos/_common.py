@@ -85,8 +85,15 @@ def _progress_printer(name, stream):
 
 def _run_phase(model, frame, start, goal, executor, max_iter, negative_weight, positives,
                progress, **dagger_kwargs):
-    """:func:`pndmp_core.dagger.dagger` in ``frame``; ``dagger_kwargs`` pass through."""
+    """:func:`pndmp_core.dagger.dagger` in ``frame``; ``dagger_kwargs`` pass through.
+
+    ``negative_weight=0.0`` is the GMR-DMP baseline: unless a ``negative`` is given it runs the
+    informative loop, whose query lambda stays at 0 (the target loop's line search would
+    change it).
+    """
     from pndmp_core.dagger import dagger
+    if negative_weight == 0.0:
+        dagger_kwargs.setdefault("negative", "informative")
     return dagger(model, frame.to_task(start), frame.to_task(goal), executor,
                   max_iter=max_iter, negative_weight=negative_weight,
                   positives_for_shape=positives, progress=progress, **dagger_kwargs)

@@ -127,9 +127,9 @@ def obstacle_demo(out_dir=None, seed=0, max_iter=6, *, gui=False, negative_weigh
         ex = _FinishingExecutor(bridge, goal, prepare=prep, frame=frame, fingers=0.0,
                                 safety_margin=SAFETY_MARGIN)
         t0 = time.perf_counter()
+        extra = {"negative": negative, **(dagger_kwargs or {})}
         res = _run_phase(model, frame, start, goal, ex, max_iter, None, fdemos,
-                         _progress_printer("obstacle", progress_stream), negative=negative,
-                         **(dagger_kwargs or {}))
+                         _progress_printer("obstacle", progress_stream), **extra)
 
         timings["dagger"] = time.perf_counter() - t0
         t0 = time.perf_counter()
