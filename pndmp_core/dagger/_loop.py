@@ -50,13 +50,16 @@ def _max_depth(contacts):
     return max((float(c.depth) for c in contacts), default=0.0)
 
 
-def _check_replace(model):
+def _supports_replace(model):
     import inspect
     try:
-        ok = "replace_negatives" in inspect.signature(model.partial_fit).parameters
+        return "replace_negatives" in inspect.signature(model.partial_fit).parameters
     except (TypeError, ValueError, AttributeError):
-        ok = False
-    if not ok:
+        return False
+
+
+def _check_replace(model):
+    if not _supports_replace(model):
         raise TypeError(
             f"negative='target' needs a model whose partial_fit takes replace_negatives "
             f"(PNDMP), got {type(model).__name__}; use negative='informative'.")
@@ -72,7 +75,7 @@ def _trained_top(model):
 
 def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_weight=None,
            shape_bound=None, lambda_step=None, lambda_max=None, positives_for_shape=None,
-           n_points=None, negative="target", progress=None, push=1.2, integral_gain=0.6,
+           n_points=None, negative=None, progress=None, push=1.2, integral_gain=0.6,
            window=30, ramp=60, shape_bound_fraction=0.5, lambda_grid=None,
            search_range="grid", target_domain="force", direction="fixed", need_factor=1.2,
            guard=True, shape_window=None):
@@ -84,16 +87,16 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
     ``trajectory.end_index``, x = 1: a settling tail is executed but not learned; with the
     trajectory's own times and planned start and goal) and refit, warm-started.
 
-    ``negative="target"`` (the default) is the converging loop of spec 7: the lambda = 0 plan
-    ``p0`` is the reference; each failure region keeps a target offset ``G`` updated by the
-    integral rule ``G <- G - integral_gain E`` (``E``: the informative displacement of the
-    current plan, ``push`` times the clearance deficit along the region's away direction,
-    normals projected across the path); the negative asks for every region's ``G`` (a force
-    bump's DMP response, ``target_domain="force"``) and REPLACES the previous one
-    (``partial_fit(..., replace_negatives=True)``); with ``guard`` the next query lambda comes
-    from a line search against every contact kept as a constraint, with the shape bound
-    ``shape_bound_fraction`` times the demos' spread on the RMSE to ``p0`` outside the
-    failure windows (:func:`~pndmp_core.dagger.lambda_line_search`).
+    ``negative="target"`` (the default for PNDMP) is the converging loop of spec 7: the
+    lambda = 0 plan ``p0`` is the reference; each failure region keeps a target offset ``G``
+    updated by the integral rule ``G <- G - integral_gain E`` (``E``: the informative
+    displacement of the current plan, ``push`` times the clearance deficit along the region's
+    away direction, normals projected across the path); the negative asks for every region's
+    ``G`` (a force bump's DMP response, ``target_domain="force"``) and REPLACES the previous
+    one (``partial_fit(..., replace_negatives=True)``); with ``guard`` the next query lambda
+    comes from a line search against every contact kept as a constraint, with the shape bound
+    ``shape_bound_fraction`` times the demos' spread on the RMSE to ``p0`` outside the failure
+    windows (:func:`~pndmp_core.dagger.lambda_line_search`).
     "informative" adds the executor's informative negative (or :func:`informative_negative`
     of the contacts) each failure; "executed" adds the executed path extended by the plan.
 
@@ -124,7 +127,9 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
         ``positive_paths_`` when None).
     n_points : int, optional
         Number of trajectory points passed to ``generate``.
-    negative : {"target", "informative", "executed"}, default="target"
+    negative : {"target", "informative", "executed"} or None, default=None
+        None: "target" when the model's ``partial_fit`` takes ``replace_negatives`` (PNDMP),
+        else "informative" (e.g. the TLFSD baseline).
     progress : callable, optional
         Called with each :class:`IterationRecord` as it completes.
     push : float, default=1.2
@@ -163,6 +168,8 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
     check_scalar(max_iter, "max_iter", kind=numbers.Integral, low=1)
     check_scalar(shape_bound, "shape_bound", low=0.0, low_closed=False, allow_none=True)
     check_scalar(lambda_step, "lambda_step", low=0.0, low_closed=False, allow_none=True)
+    if negative is None:
+        negative = "target" if _supports_replace(model) else "informative"
     check_option(negative, "negative", ("target", "informative", "executed"))
     check_option(search_range, "search_range", ("grid", "trained"))
     check_scalar(shape_bound_fraction, "shape_bound_fraction", low=0.0, low_closed=False)

@@ -78,8 +78,7 @@ def one_sided(dagger_kwargs, model_kwargs):
 
 
 def obstacle3d(seeds, dagger_kwargs, model_kwargs):
-    from pndmp_sim_bridge._frame import TaskFrame
-    from pndmp_sim_bridge._scene import SceneConfig
+    from pndmp_sim_bridge import SceneConfig, TaskFrame
     from pndmp_sim_bridge.demos import obstacle_demo, reach_demonstrations
     print("obstacle3d (m)\n" + HEADER)
     for seed in seeds:
@@ -90,6 +89,9 @@ def obstacle3d(seeds, dagger_kwargs, model_kwargs):
                           dagger_kwargs=dagger_kwargs or None)
         cpu = time.process_time() - t0
         its = r["iterations"]
+        for i in its:            # to_jsonable writes nan as None
+            for k in ("shape_to_p0", "refit_cpu_time", "refit_time", "query_lambda"):
+                i[k] = float("nan") if i[k] is None else i[k]
         last = its[-1]
         n = len(its)
         print(f"seed {seed:<17d} {'yes' if r['success'] else 'no ':3s} {n:2d} "

@@ -295,8 +295,9 @@ def test_dagger_runs_with_the_tlfsd_baseline():
     from pndmp_core.dagger import dagger
     from pndmp_experiments.tlfsd import TLFSD
     model = _fitted(TLFSD)
+    # the default negative of a model without replace_negatives is the informative one
     result = dagger(model, START, GOAL, CircleObstacleExecutor([5.0, 0.2], 1.0, margin=0.1),
-                    max_iter=2, negative="informative")
+                    max_iter=2)
     assert len(model.negatives_) == len(result.negatives)
     assert np.isnan(result.iterations[0].shape_rmse)
 
