@@ -114,7 +114,8 @@ def run_baseline(out_dir, seed=0, repeats=None, *, letters=LETTERS, cases=CASES,
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore")
                     res = dagger(model, START, GOAL, executor, max_iter=max_iter,
-                                 shape_bound=shape_bound, positives_for_shape=positives)
+                                 shape_bound=shape_bound, positives_for_shape=positives,
+                                 negative="informative")
                 final = res.iterations[-1].trajectory
                 rec = dict(task="obstacle2d", case=f"({center[0]:g}, {center[1]:g}) r={radius:g}",
                            method=method, success=res.success, status=res.status,
