@@ -406,7 +406,8 @@ class PNDMP:
             path_tol=self.path_tol, max_negative_weight=self.max_negative_weight,
             lambda0=reference, lambda0_warm=warm,
         )
-        self.mixture_ = self.fits_[-1]
+        if self.fits_:        # nothing is refitted when neither positives nor negatives change
+            self.mixture_ = self.fits_[-1]
         self._conditioners = {}
         if self.path_.permutations:
             logger.info("lambda path: components re-matched at %d grid steps",

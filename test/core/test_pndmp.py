@@ -265,3 +265,14 @@ def test_generate_rejects_lambda_beyond_the_extrapolation_limit(letter_b):
            "got 1.2.")
     with pytest.raises(ValueError, match=re.escape(msg)):
         model.generate(letter_b[0][0], letter_b[0][-1], negative_weight=1.2)
+
+
+def test_partial_fit_with_nothing_new_keeps_the_model():
+    """A refit with no new demonstration (a second retrain with nothing labelled) is a no-op."""
+    demos = synthetic_demos()
+    model = quiet_fit(PNDMP(n_components=3, n_points=60), demos)
+    before = model.generate(demos[0][0], demos[0][-1]).position
+    mixture = model.mixture_
+    model.partial_fit()
+    assert model.mixture_ is mixture
+    assert_allclose(model.generate(demos[0][0], demos[0][-1]).position, before, rtol=0, atol=0)
