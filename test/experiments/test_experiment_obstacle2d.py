@@ -1,12 +1,8 @@
 """Tests of the obstacle (DAgger) experiment at a tiny size."""
 import numpy as np
 
-<<<<<<< HEAD
+from pndmp_experiments import obstacle2d
 from pndmp_experiments.obstacle2d import CASES, obstacle_task, run_obstacle2d
-=======
-from pndmp_core.experiments import obstacle2d
-from pndmp_core.experiments.obstacle2d import CASES, obstacle_task, run_obstacle2d
->>>>>>> mix
 
 
 def test_obstacle_task_passes_on_both_sides():
