@@ -120,7 +120,8 @@ def test_demo_obstacle_through_the_command_line(tmp_path, capfd, caplog):
     table, _ = _table(out)
     clearance = saved["iterations"][-1]["min_clearance"]
     assert table["reach (PNDMP): final min clearance (mm)"] == f"{1e3 * clearance:.2f}"
-    assert table["reach (lambda=0): status"] == "max_iter after 1 iteration(s)"
+    assert table["reach (lambda=0): status"] == \
+        "collision, executed once (the plan repeats at every iteration)"
     assert "argv[0]" not in out + err and "build time" not in out + err
 
 
