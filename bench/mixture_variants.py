@@ -101,7 +101,8 @@ def _variant(text):
     return init, cov, None if kappa.lower() == "none" else float(kappa)
 
 
-def main(argv=None):
+def build_parser():
+    """The command line of this script (importable, so that the docs test can check it)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
@@ -109,7 +110,11 @@ def main(argv=None):
     parser.add_argument("--variant", type=_variant, action="append")
     parser.add_argument("--extra", default="{}",
                         help="more PNDMP keyword arguments, a Python dict literal")
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
     variants = args.variant or [("phase_bins", c, k) for c in ("signed", "positive_scatter")
                                 for k in (3.0, None)]
     extra = ast.literal_eval(args.extra)

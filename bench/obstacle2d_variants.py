@@ -14,11 +14,16 @@ import warnings
 from pndmp_experiments import obstacle2d
 
 
-def main(argv=None):
+def build_parser():
+    """The command line of this script (importable, so that the docs test can check it)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default=None, help="output folder (default: a temporary one)")
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
     warnings.filterwarnings("ignore")
     names = []
     for base in ("informative", "no-trust-region"):

@@ -216,14 +216,19 @@ def ros_table(model, model_path, args):
     return server_rc
 
 
-def main(argv=None):
+def build_parser():
+    """The command line of this script (importable, so that the docs test can check it)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=500, help="requests (default 500)")
     parser.add_argument("--n-points", type=int, default=0,
                         help="the server's n_points parameter (0: the model's)")
     parser.add_argument("--duration", type=float, default=0.0,
                         help="the server's duration parameter, s (0: the model's)")
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
     print(f"load average (1, 5, 15 min): {' '.join(f'{v:.2f}' for v in os.getloadavg())}; "
           f"seed {SEED}")
     model = PNDMP(n_components=4, negative_weight=0.0, random_state=SEED).fit(_demos())

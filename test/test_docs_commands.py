@@ -1,4 +1,5 @@
-"""Every command named in docs/decisions.md and README.md exists and accepts its arguments.
+"""Every command named in docs/decisions.md (and its pages docs/decisions/*.md) and README.md
+exists and accepts its arguments.
 
 Convention (also stated at the top of docs/decisions.md): a command is a line inside a fenced
 code block (```` ``` ```` or ```` ```sh ````) that starts with ``pndmp ``, ``python -m ``,
@@ -17,6 +18,7 @@ introduction, the dropped numbers and the helpers' notes) names at least one com
 """
 import argparse
 import contextlib
+import glob
 import importlib
 import importlib.util
 import io
@@ -28,7 +30,9 @@ import sys
 import pytest
 
 ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-DOCS = ("docs/decisions.md", "README.md")
+DOCS = ("docs/decisions.md", "README.md") + tuple(
+    sorted(os.path.relpath(p, ROOT).replace(os.sep, "/")
+           for p in glob.glob(os.path.join(ROOT, "docs", "decisions", "*.md"))))
 PREFIXES = ("pndmp ", "python -m ", "python bench/", "make ")
 FENCE = re.compile(r"^```[A-Za-z]*\n(.*?)^```", re.M | re.S)
 NO_COMMAND_SECTIONS = ("Dropped numbers", "How to read this page", "Notes from the helpers")

@@ -106,13 +106,18 @@ def obstacle3d(seeds, dagger_kwargs, model_kwargs):
               f"{1e3 * r['baseline_lambda0']['iterations'][0]['min_clearance']:.1f} mm")
 
 
-def main(argv=None):
+def build_parser():
+    """The command line of this script (importable, so that the docs test can check it)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("scenario", choices=["obstacle2d", "one-sided", "obstacle3d"])
     ap.add_argument("--seeds", default="0,1,2,3,4")
     ap.add_argument("--dagger", default="{}", help="extra dagger keyword arguments (literal)")
     ap.add_argument("--model", default="{}", help="extra PNDMP settings (literal)")
-    args = ap.parse_args(argv)
+    return ap
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
     dk, mk = ast.literal_eval(args.dagger), ast.literal_eval(args.model)
     warnings.simplefilter("ignore")
     if args.scenario == "obstacle2d":
