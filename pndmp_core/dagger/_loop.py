@@ -46,6 +46,12 @@ def shape_rmse(path, positives):
 
 # --------------------------------------------------------------------------- the loop
 
+def _motion(traj, plan):
+    """The plan up to x = 1 (``Trajectory.end_index``), without its settling tail."""
+    end = int(getattr(traj, "end_index", -1))
+    return plan if end < 0 else plan[:end + 1]
+
+
 def _max_depth(contacts):
     return max((float(c.depth) for c in contacts), default=0.0)
 
@@ -200,9 +206,10 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
         t0 = time.perf_counter()
         traj = _generate(query)
         plan = np.asarray(traj.position, dtype=float)
+        motion = _motion(traj, plan)        # up to x = 1: settling tails differ in length
         if (not target and lambda_step is not None and previous_plan is not None
-                and previous_plan.shape == plan.shape
-                and np.max(np.linalg.norm(plan - previous_plan, axis=1)) < previous_depth):
+                and previous_plan.shape == motion.shape
+                and np.max(np.linalg.norm(motion - previous_plan, axis=1)) < previous_depth):
             base = query if query is not None else float(getattr(model, "negative_weight", 0.0))
             new = base + lambda_step
             if lambda_max is not None:
@@ -273,7 +280,7 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
                 negatives.append({"times": np.asarray(traj.t, dtype=float)[:end].copy(),
                                   "positions": neg[:end], "start": start, "goal": goal})
                 model.partial_fit(negatives=[negatives[-1]])
-            previous_plan, previous_depth = plan, _max_depth(outcome.contacts)
+            previous_plan, previous_depth = _motion(traj, plan), _max_depth(outcome.contacts)
             refit_time = time.perf_counter() - t_refit
             refit_cpu = time.process_time() - c_refit
         lam_used = getattr(traj, "negative_weight", None)

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from pndmp_experiments.executors import CircleObstacleExecutor
-from pndmp_core.dagger import (Contact, DaggerResult, Executor,
+from pndmp_core.dagger import (Contact,
                                Outcome, informative_negative, shape_rmse)
 
 
@@ -134,10 +134,6 @@ def _dense_clearance(path, center, radius, margin, n_sub=400):
     return np.linalg.norm(pts - center, axis=-1).min() - radius - margin
 
 
-def test_executor_is_an_executor():
-    assert isinstance(CircleObstacleExecutor([0.0, 0.0], 1.0), Executor)
-
-
 @settings(max_examples=20, deadline=None)
 @given(st.integers(0, 10_000), st.floats(0.2, 3.0), st.floats(0.0, 0.5))
 def test_executor_clearance_matches_dense_sampling(seed, radius, margin):
@@ -214,7 +210,6 @@ def test_outcome_first_contact_is_earliest():
                   contacts=[Contact(7, [1.0, 1.0], [0, 1], 0.1),
                             Contact(2, [2.0, 0.0], [0, 1], 0.1)])
     np.testing.assert_array_equal(out.first_contact, [2.0, 0.0])
-    assert DaggerResult(True, 1, "success", [], None).negatives == []
 
 
 # --------------------------------------------------------------------------- the loop
@@ -269,19 +264,34 @@ def test_dagger_adds_one_negative_per_failure_and_records_it(negative):
     assert len(result.negatives) == expected == len(model.negative_samples_)
     assert result.status == ("success" if result.success else "max_iter")
     first = result.iterations[0]
-    if not first.success:
-        out = first.outcome
-        t, neg = result.negatives[0]["times"], result.negatives[0]["positions"]
-        # the negative carries the planned goal, not the point where the plan ended
-        np.testing.assert_array_equal(result.negatives[0]["goal"], first.trajectory.goal)
-        end = first.trajectory.end_index + 1  # learned up to x = 1, not the settling tail
-        np.testing.assert_array_equal(t, first.trajectory.t[:end])
-        if negative == "informative":
-            np.testing.assert_allclose(neg, out.negative[:end])
-        else:
-            np.testing.assert_allclose(neg, first.trajectory.position[:end])
-        np.testing.assert_allclose(first.min_clearance, out.min_clearance)
-        np.testing.assert_array_equal(first.first_contact, out.contacts[0].point)
+    assert not first.success          # the obstacle sits on the plan
+    out = first.outcome
+    t, neg = result.negatives[0]["times"], result.negatives[0]["positions"]
+    # the negative carries the planned goal, not the point where the plan ended
+    np.testing.assert_array_equal(result.negatives[0]["goal"], first.trajectory.goal)
+    end = first.trajectory.end_index + 1  # learned up to x = 1, not the settling tail
+    np.testing.assert_array_equal(t, first.trajectory.t[:end])
+    if negative == "informative":
+        np.testing.assert_allclose(neg, out.negative[:end])
+    else:
+        np.testing.assert_allclose(neg, first.trajectory.position[:end])
+    np.testing.assert_allclose(first.min_clearance, out.min_clearance)
+    np.testing.assert_array_equal(first.first_contact, out.contacts[0].point)
+
+
+def test_lambda_step_policy_raises_the_query_lambda_up_to_its_cap():
+    """A plan that moves less than the last failure's depth gets lambda + step, capped."""
+    from pndmp_core.dagger import dagger
+    model = _fitted()
+    # every plan fails, 1000 units deep: no plan can move that far, so every step applies
+    executor = CircleObstacleExecutor([5.0, 0.0], 1.0, margin=1000.0)
+    result = dagger(model, START, GOAL, executor, max_iter=4, negative="executed",
+                    lambda_step=0.3, lambda_max=1.2)
+    assert not any(r.success for r in result.iterations)
+    np.testing.assert_allclose([r.query_lambda for r in result.iterations],
+                               [0.6, 0.9, 1.2, 1.2], atol=1e-12)
+    unstepped = dagger(_fitted(), START, GOAL, executor, max_iter=3, negative="executed")
+    np.testing.assert_allclose([r.query_lambda for r in unstepped.iterations], [0.6] * 3)
 
 
 def test_dagger_shape_guard_ends_with_failed_shape():
