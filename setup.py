@@ -39,6 +39,9 @@ setup(
             "flake8>=6.0",
             "pydocstyle>=6.3",
             "tqdm>=4.60",
+            # the obstacles benchmark's oracle, tested in make test
+            "movement-primitives==0.9.1",
+            "pytransform3d>=3.0",
         ],
         "bench": ["scikit-learn>=1.3", "gmr>=1.6", "movement-primitives>=0.7", "pytransform3d>=3.0"],
     },
