@@ -143,8 +143,7 @@ def test_rclpy_only_in_node_modules():
         for base, _, files in os.walk(os.path.join(ROOT, folder)):
             for name in files:
                 rel = os.path.relpath(os.path.join(base, name), ROOT).replace(os.sep, "/")
-                if name.endswith(".py") and not rel.startswith("test/ros/") \
-                        and rel != "bench/ros_plan.py":
+                if name.endswith(".py") and not rel.startswith("test/ros/"):
                     offenders += [f"{rel}: {n}" for n in imports(rel)
                                   if n.split(".")[0] == "rclpy"]
     assert offenders == []

@@ -1,0 +1,254 @@
+"""The ``plan`` service: round trip over loopback DDS against the rclpy serialisation floor.
+
+Run:  python3 bench/ros_plan.py  [--n 500] [--n-points 0] [--duration 0]
+(this module holds the code because rclpy is imported only inside ``pndmp_ros``)
+
+With a ROS 2 Jazzy setup sourced (rclpy importable) it starts the trajectory server as its own
+process (``python -m pndmp_ros.trajectory_server``, a fresh namespace, the model below), calls
+``plan`` ``--n`` times from a client node in this process, and prints one table, all measured
+in this run:
+
+- round trip: ``call_async`` to the answer, in the client;
+- ``handle_plan`` of :class:`TrajectoryServerCore` (plan + response build), in this process,
+  with the rclpy factory's fast path and with the generic per-message factory;
+- the Path build alone (``arrays_to_path``), fast path and generic;
+- the floor no server can beat: rclpy ``serialize_message`` + ``deserialize_message`` of the
+  same response (and each alone).
+
+Ratios are against the floor's p50. Before that (and also without ROS) it prints how many poses
+a plan has for several ``n_points`` and ``duration`` (the settling tail adds poses at the same
+step). The model: PNDMP (4 components, seed 0) fitted on 6 seeded synthetic reaches of 200
+samples over 2 s. Without rclpy it prints why the ROS part is skipped and exits 0.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+from pndmp_core.model_io import dumps_model
+from pndmp_core.pndmp import PNDMP
+from pndmp_ros._logic import TrajectoryServerCore
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+START = np.array([0.4, -0.2, 0.3])
+GOAL = np.array([0.5, 0.2, 0.2])
+SEED = 0
+
+
+class _Quiet:
+    """A logger that drops everything (the per-request info line is not what is measured)."""
+
+    def info(self, *args, **kwargs):
+        pass
+
+    debug = warning = error = info
+
+
+def _demos(seed=SEED, n=200, duration=2.0, count=6):
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0.0, duration, n)
+    s = t / duration
+    out = []
+    for _ in range(count):
+        p = START + (GOAL - START) * (10 * s**3 - 15 * s**4 + 6 * s**5)[:, None]
+        p[:, 2] += rng.uniform(0.06, 0.12) * np.sin(np.pi * s)
+        p[:, 0] += rng.uniform(-0.02, 0.02) * np.sin(2 * np.pi * s)
+        out.append((t, p))
+    return out
+
+
+def _stats(seconds):
+    ms = np.asarray(seconds) * 1e3
+    return float(np.percentile(ms, 50)), float(np.percentile(ms, 99)), float(ms.max())
+
+
+def _time(fn, n):
+    out = []
+    for _ in range(n):
+        t0 = time.perf_counter()
+        fn()
+        out.append(time.perf_counter() - t0)
+    return out
+
+
+def poses_table(model):
+    """Print the number of poses of a plan for several n_points and durations."""
+    print("poses per plan (n_points, duration -> poses; 0 = the model's)")
+    print(f"{'n_points':>9} | " + " | ".join(f"duration {d:>4} s" for d in ("0", "1", "2", "4")))
+    for n_points in (0, 50, 100, 200, 400):
+        row = []
+        for duration in (0.0, 1.0, 2.0, 4.0):
+            core = TrajectoryServerCore(None, negative_weight=0.0, duration=duration,
+                                        n_points=n_points, log=_Quiet())
+            core.set_model(model)
+            row.append(len(core.plan(START, GOAL).times))
+        print(f"{n_points:>9} | " + " | ".join(f"{v:>15}" for v in row))
+    print(f"(the model: n_points {model.n_points}, duration {model.duration_:.2f} s)")
+    print()
+
+
+def _wait_for(predicate, timeout):
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.05)
+    return True
+
+
+def ros_table(model, model_path, args):
+    """Start the server, measure, print the table; returns the server's exit code."""
+    import rclpy
+    from nav_msgs.srv import GetPlan
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    from pndmp_ros import conversions as cv
+    from pndmp_ros._node import message_type, rclpy_factory
+    from pndmp_ros.conversions import MessageFactory
+
+    ns = f"/pndmp_bench_{os.getpid()}"
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [ROOT] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]))
+    server = subprocess.Popen(
+        [sys.executable, "-m", "pndmp_ros.trajectory_server", "--ros-args", "-r",
+         f"__ns:={ns}", "-p", f"model_path:={model_path}", "-p", f"n_points:={args.n_points}",
+         "-p", f"duration:={float(args.duration)}", "-p", "negative_weight:=0.0",
+         "--log-level", "warn"],
+        env=env, start_new_session=True)
+    rclpy.init()
+    node = rclpy.create_node("pndmp_bench_client")
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        client = node.create_client(GetPlan, f"{ns}/plan")
+        if not client.wait_for_service(timeout_sec=60.0):
+            raise RuntimeError(f"the server did not offer {ns}/plan within 60 s")
+        request = GetPlan.Request()
+        p, g = request.start.pose.position, request.goal.pose.position
+        p.x, p.y, p.z = (float(v) for v in START)
+        g.x, g.y, g.z = (float(v) for v in GOAL)
+
+        def call():
+            future = client.call_async(request)
+            executor.spin_until_future_complete(future, timeout_sec=10.0)
+            if not future.done():
+                raise RuntimeError("a plan request timed out (10 s)")
+            return future.result()
+
+        if not _wait_for(lambda: len(call().plan.poses) > 0, 30.0):
+            raise RuntimeError("the server answered empty plans for 30 s (model not loaded)")
+        for _ in range(20):                                     # warm-up
+            call()
+        sizes = []
+        round_trip = []
+        for _ in range(args.n):
+            t0 = time.perf_counter()
+            response = call()
+            round_trip.append(time.perf_counter() - t0)
+            sizes.append(len(response.plan.poses))
+
+        # in this process: the server's work and the serialisation floor, same request
+        fast = rclpy_factory()
+        generic = MessageFactory(message_type, sequences="array")
+        rows = {}
+        for name, factory in (("fast", fast), ("generic", generic)):
+            core = TrajectoryServerCore(factory, negative_weight=0.0, duration=args.duration,
+                                        n_points=args.n_points, log=_Quiet())
+            core.set_model(model)
+            now = 1.7e9
+            for _ in range(20):
+                core.handle_plan(request, now)
+            rows[f"handle_plan, {name} factory"] = _time(
+                lambda core=core: core.handle_plan(request, now), args.n)
+            result = core.plan(START, GOAL)
+            rows[f"Path build only, {name} factory"] = _time(
+                lambda f=factory, r=result: cv.arrays_to_path(
+                    f, r.times, r.positions, frame_id="world", stamp=now,
+                    orientations=r.orientation), args.n)
+        answer = TrajectoryServerCore(fast, negative_weight=0.0, duration=args.duration,
+                                      n_points=args.n_points, log=_Quiet())
+        answer.set_model(model)
+        response = answer.handle_plan(request, 1.7e9)
+        data = serialize_message(response)
+        response_type = type(response)
+        rows["serialise (rclpy)"] = _time(lambda: serialize_message(response), args.n)
+        rows["deserialise (rclpy)"] = _time(lambda: deserialize_message(data, response_type),
+                                            args.n)
+        floor = _time(lambda: deserialize_message(serialize_message(response), response_type),
+                      args.n)
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+        os.killpg(os.getpgid(server.pid), signal.SIGINT)
+        try:
+            server_rc = server.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            os.killpg(os.getpgid(server.pid), signal.SIGKILL)
+            server_rc = server.wait()
+
+    floor_p50 = _stats(floor)[0]
+    print(f"plan service, {args.n} requests, {min(sizes)}-{max(sizes)} poses per plan "
+          f"({len(data)} bytes CDR), loopback DDS ({os.environ.get('RMW_IMPLEMENTATION', '')})")
+    print(f"{'measure':<36} | {'p50 ms':>7} | {'p99 ms':>7} | {'max ms':>7} | "
+          f"{'p50 / floor':>11}")
+    print("-" * 80)
+    table = [("round trip (client, other process)", round_trip)] + list(rows.items()) + [
+        ("floor: serialise + deserialise", floor)]
+    for name, values in table:
+        p50, p99, top = _stats(values)
+        print(f"{name:<36} | {p50:7.2f} | {p99:7.2f} | {top:7.2f} | {p50 / floor_p50:11.2f}")
+    print()
+    handle = _stats(rows["handle_plan, fast factory"])[0]
+    print(f"targets (issue 11): handle_plan <= 3 ms for ~400 poses: {handle:.2f} ms; round trip "
+          f"p50 <= 1.5 x floor: {_stats(round_trip)[0] / floor_p50:.2f} x")
+    print(f"server exit code after SIGINT: {server_rc}")
+    return server_rc
+
+
+def build_parser():
+    """Return the command line of this benchmark (importable, so the docs test can check it)."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, default=500, help="requests (default 500)")
+    parser.add_argument("--n-points", type=int, default=0,
+                        help="the server's n_points parameter (0: the model's)")
+    parser.add_argument("--duration", type=float, default=0.0,
+                        help="the server's duration parameter, s (0: the model's)")
+    return parser
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    print(f"load average (1, 5, 15 min): {' '.join(f'{v:.2f}' for v in os.getloadavg())}; "
+          f"seed {SEED}")
+    model = PNDMP(n_components=4, negative_weight=0.0, random_state=SEED).fit(_demos())
+    poses_table(model)
+    try:
+        import rclpy  # noqa: F401
+    except ImportError as exc:
+        print(f"ROS part skipped: rclpy is not importable ({exc}); source a ROS 2 Jazzy "
+              f"setup and run with its python3")
+        return 0
+    with tempfile.TemporaryDirectory(prefix="pndmp_bench_") as folder:
+        model_path = os.path.join(folder, "model.json")
+        with open(model_path, "w", encoding="utf-8") as fh:
+            fh.write(dumps_model(model))
+        json.loads(open(model_path, encoding="utf-8").read())
+        rc = ros_table(model, model_path, args)
+    print(f"load average after (1, 5, 15 min): "
+          f"{' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+    return 0 if rc == 0 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
