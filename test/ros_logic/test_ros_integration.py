@@ -49,6 +49,7 @@ from pndmp_ros._logic import (
 )
 from pndmp_ros.parameters import SIM_CAMERA_POSE
 from pndmp_sim_bridge import GraspScene, SimBridgeCore
+from pndmp_sim_bridge.scenarios import pillar_arcs
 
 HEIGHT = 0.14      # m above the cap: where the motion starts
 SPAN = 0.30        # m travelled in -x
@@ -65,22 +66,6 @@ MODEL = {"n_components": 4, "negative_weight": 0.5, "random_state": 0, "n_path_s
          "n_points": 100}
 MEASURED_FAILURES = {}
 """(seed, depth) -> why: the cases this code does not clear within MAX_CYCLES (measured)."""
-
-
-def _demos(start, goal, seed, n_demos=6, n=100, duration=2.0):
-    """An operator's arcs, all passing on the +y side: widths 9-13 cm, heights 1-4 cm."""
-    rng = np.random.default_rng(seed)
-    t = np.linspace(0.0, duration, n)
-    s = t / duration
-    u = s**3 * (10 - 15 * s + 6 * s**2)
-    out = []
-    for _ in range(n_demos):
-        width, height = rng.uniform(0.09, 0.13), rng.uniform(0.01, 0.04)
-        p = start + (goal - start) * u[:, None]
-        p[:, 1] += width * np.sin(np.pi * u)
-        p[:, 2] += height * np.sin(np.pi * u)
-        out.append((t, p))
-    return out
 
 
 @pytest.fixture(scope="module")
@@ -208,7 +193,7 @@ def _dagger_over_the_bus(world, seed, depth, detected=None, pillar_y=PILLAR_Y0):
         detected = _detect(world)[0]
     start = detected + np.array([0.0, 0.0, HEIGHT])
     goal = start + np.array([-SPAN, 0.0, 0.0])
-    for k, (t, p) in enumerate(_demos(start, goal, seed)):
+    for k, (t, p) in enumerate(pillar_arcs(start, goal, seed)):
         bus.deliver("/pndmp/demonstrations", path_msg(f, t, p, stamp=10.0 + k))
         resp = bus.call("label_demonstration",
                         f.make("std_srvs/srv/SetBool_Request", data=True))
@@ -296,7 +281,7 @@ def test_demonstrations_label_retrain_then_dagger_until_collision_free(tmp_path,
                                 if depth != DEPTHS[-1] else 0.0)
                 # the first plan collided: whatever cleared the pillar is the negatives ...
                 assert collided[0], f"seed {seed}: the scenario needs a first plan that collides"
-                spread = demos_spread(_demos(start, goal, seed), len(plans[0].positions))
+                spread = demos_spread(pillar_arcs(start, goal, seed), len(plans[0].positions))
                 shape = _shape_to_first(plans, indices, spread)
                 outcomes[(seed, depth)] = (len(collided), not collided[-1], round(shape, 2))
                 if collided[-1] or shape > SHAPE_FRACTION:
