@@ -30,3 +30,9 @@ def factory(jazzy):
 @pytest.fixture(scope="session")
 def typestore(jazzy):
     return jazzy[0]
+
+
+@pytest.fixture
+def published():
+    """A list that a core's ``publish(name, msg)`` callback appends ``(name, msg)`` to."""
+    return []

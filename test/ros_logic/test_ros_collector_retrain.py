@@ -2,17 +2,11 @@
 file, the published model, the store's model record and the warm-start state as they were."""
 import os
 
-import pytest
 from ros_helpers import demo, path_msg
 
 from pndmp_ros._logic import DemoCollectorCore
 
 PARAMS = dict(n_components=2, negative_weight=0.5, random_state=0)
-
-
-@pytest.fixture
-def published():
-    return []
 
 
 def _models(published):

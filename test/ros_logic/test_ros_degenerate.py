@@ -6,15 +6,7 @@ import pytest
 from ros_helpers import demo, path_msg
 
 from pndmp_ros._logic import DemoCollectorCore
-from pndmp_ros.store import DemoStore
 from pndmp_ros.validation import BadInput, check_motion, extent
-
-
-@pytest.fixture
-def store(tmp_path):
-    s = DemoStore.open_dir(tmp_path / "data")
-    yield s
-    s.close()
 
 
 def _collector(store, factory, tmp_path, **kwargs):

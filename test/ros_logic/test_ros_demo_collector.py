@@ -25,18 +25,6 @@ class FakeClock:
 
 
 @pytest.fixture
-def store(tmp_path):
-    s = DemoStore.open_dir(tmp_path / "data")
-    yield s
-    s.close()
-
-
-@pytest.fixture
-def published():
-    return []
-
-
-@pytest.fixture
 def collector(store, factory, tmp_path, published):
     c = DemoCollectorCore(store, model_path=tmp_path / "data" / "model.json", factory=factory,
                           publish=lambda name, msg: published.append((name, msg)),

@@ -6,21 +6,8 @@ from ros_helpers import cdr_round_trip, demo, path_msg
 from pndmp_ros import conversions as cv
 from pndmp_ros._logic import DemoCollectorCore
 from pndmp_ros._logic import markers as mk
-from pndmp_ros.store import DemoStore
 
 GREEN, RED, GREY = (mk.LABEL_COLOURS[k] for k in ("positive", "negative", None))
-
-
-@pytest.fixture
-def store(tmp_path):
-    s = DemoStore.open_dir(tmp_path / "data")
-    yield s
-    s.close()
-
-
-@pytest.fixture
-def published():
-    return []
 
 
 @pytest.fixture

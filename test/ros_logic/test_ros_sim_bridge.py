@@ -12,11 +12,6 @@ from pndmp_sim_bridge import SimBridgeCore
 
 
 @pytest.fixture
-def published():
-    return []
-
-
-@pytest.fixture
 def bridge(scene, factory, published):
     return SimBridgeNodeCore(SimBridgeCore(scene), factory,
                              publish=lambda name, msg: published.append((name, msg)),
