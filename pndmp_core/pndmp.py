@@ -409,6 +409,7 @@ class PNDMP:
         if self.fits_:        # nothing is refitted when neither positives nor negatives change
             self.mixture_ = self.fits_[-1]
         self._conditioners = {}
+        self._forcings = {}
         if self.path_.permutations:
             logger.info("lambda path: components re-matched at %d grid steps",
                         len(self.path_.permutations))
@@ -425,6 +426,37 @@ class PNDMP:
                 self._conditioners.clear()
             self._conditioners[negative_weight] = cond
         return cond
+
+    def _forcing(self, negative_weight, duration, n_points):
+        """Time grid, applied forcing and its covariance before amplitude scaling, cached.
+
+        They depend on lambda, T and n only (not on start and goal), so a plan service that
+        answers many requests at one setting computes them once. The arrays are read-only.
+
+        Returns
+        -------
+        t : ndarray of shape (n_points,)
+        applied : ndarray of shape (n_points, n_dims)
+        force_cov : ndarray of shape (n_points, n_dims, n_dims)
+        """
+        key = (negative_weight, duration, n_points)
+        cached = self._forcings.get(key)
+        if cached is None:
+            settings = self.settings_
+            t = time_grid(duration, n_points=n_points)
+            s = phase(t / duration, settings.alpha_s)
+            mean, cov = self._conditioner(negative_weight).predict(s[:, None])
+            if self.force_target == "applied":
+                applied, force_cov = mean, cov / np.square(s)[:, None, None]
+            else:
+                applied, force_cov = s[:, None] * mean, cov
+            cached = (t, applied, force_cov)
+            for a in cached:
+                a.flags.writeable = False
+            if len(self._forcings) > 32:
+                self._forcings.clear()
+            self._forcings[key] = cached
+        return cached
 
     def generate(self, start, goal, duration=None, n_points=None, negative_weight=None,
                  settle=None):
@@ -467,15 +499,7 @@ class PNDMP:
         lam = self.negative_weight if negative_weight is None else negative_weight
         lam = float(check_scalar(lam, "negative_weight", low=0.0))
         settings = self.settings_
-        t = time_grid(T, n_points=int(n))
-        s = phase(t / T, settings.alpha_s)
-        mean, cov = self._conditioner(lam).predict(s[:, None])
-        if self.force_target == "applied":
-            applied = mean
-            force_cov = cov / np.square(s)[:, None, None]
-        else:
-            applied = s[:, None] * mean
-            force_cov = cov
+        t, applied, force_cov = self._forcing(lam, float(T), int(n))
         if np.any(self.scaled_dims_):
             amplitude = amplitude_factors(start, goal, self.scaled_dims_)
             applied = applied * amplitude
@@ -488,6 +512,8 @@ class PNDMP:
             # past x = 1 the forcing f stays at its last value (see rollout): so does its
             # covariance
             force_cov = np.concatenate([force_cov, np.repeat(force_cov[-1:], n_extra, 0)])
+        elif not force_cov.flags.writeable:
+            force_cov = force_cov.copy()            # the cached array stays the cache's
         return Trajectory(
             t=result.t, position=result.position, velocity=result.velocity,
             acceleration=result.acceleration, force_covariance=force_cov,
@@ -556,6 +582,7 @@ class PNDMP:
         model.fits_ = []
         model.mixture_ = None
         model._conditioners = {}
+        model._forcings = {}
         return model
 
     def force_samples(self, demonstrations, *, dt=None):

@@ -10,12 +10,15 @@ dropped quietly. :func:`spin_node` is every node's ``main``.
 """
 from __future__ import annotations
 
+import gc
 import importlib
+import os
 import signal
 import traceback
 
 import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
@@ -46,16 +49,84 @@ def message_type(name):
 class RclpyMessageFactory(MessageFactory):
     """A :class:`MessageFactory` over the rclpy message classes, with a fast Path builder.
 
-    :meth:`build_path` default-constructs each ``PoseStamped`` (which builds its header and
-    pose) and assigns the fields of those children, instead of building six messages per pose
-    through :meth:`make`; both give equal messages (``test/ros/test_nodes_rclpy.py``).
+    :meth:`build_path` makes each pose's six messages (``PoseStamped``, ``Header``, ``Time``,
+    ``Pose``, ``Point``, ``Quaternion``) with ``object.__new__`` and fills the storage slots
+    the generated classes keep behind their field properties (``_x`` behind ``x``), which skips
+    the generated ``__init__`` (its imports, defaults and keyword look-ups) and the property
+    calls: 483 poses build in about 0.7 ms instead of 6 ms (``bench/ros_plan.py``). The slots
+    are an implementation detail of ``rosidl_generator_py``, so the factory checks them on
+    first use: it builds a two-pose Path both ways and uses the slots only when the two are
+    equal and serialise to the same bytes; otherwise (another generator version), and when
+    ``ROS_PYTHON_CHECK_FIELDS=1`` asks for the generated field checks, it assigns the fields
+    through the properties of default-constructed messages, as before. Both give equal
+    messages (``test/ros/test_nodes_rclpy.py``).
     """
 
     def __init__(self):
         super().__init__(message_type, sequences="array")
+        self._by_slots = None           # decided by the first build_path
+
+    @property
+    def builds_by_slots(self):
+        """Whether :meth:`build_path` fills the slots (checked now if not yet)."""
+        if self._by_slots is None:
+            self._by_slots = self._slots_agree()
+        return self._by_slots
 
     def build_path(self, frame_id, header_stamp, secs, nanosecs, positions, orientations):
         """Build a ``nav_msgs/Path`` (see :meth:`MessageFactory.build_path`), fields assigned."""
+        build = self._poses_by_slots if self.builds_by_slots else self._poses_by_properties
+        path = self.cls("nav_msgs/msg/Path")()
+        path.header.frame_id = frame_id
+        path.header.stamp.sec, path.header.stamp.nanosec = header_stamp
+        path.poses = build(frame_id, secs, nanosecs, positions, orientations)
+        return path
+
+    def _slots_agree(self):
+        """Whether slot-filled poses equal property-assigned ones (values and CDR bytes)."""
+        if os.environ.get("ROS_PYTHON_CHECK_FIELDS", "") == "1":
+            return False
+        from rclpy.serialization import serialize_message
+
+        args = ("pndmp_check", [1, 2], [3, 999_999_999], [[0.1, -0.2, 0.3], [1e300, -0.0, 5e-324]],
+                [[0.5, -0.5, 0.5, -0.5], [0.0, 0.0, 0.0, 1.0]])
+        try:
+            by_slots = self._poses_by_slots(*args)
+            by_properties = self._poses_by_properties(*args)
+            return by_slots == by_properties and all(
+                serialize_message(a) == serialize_message(b)
+                for a, b in zip(by_slots, by_properties))
+        except (AttributeError, TypeError):
+            return False
+
+    def _poses_by_slots(self, frame_id, secs, nanosecs, positions, orientations):
+        new = object.__new__
+        pose_stamped_cls = self.cls("geometry_msgs/msg/PoseStamped")
+        header_cls = self.cls("std_msgs/msg/Header")
+        time_cls = self.cls("builtin_interfaces/msg/Time")
+        pose_cls = self.cls("geometry_msgs/msg/Pose")
+        point_cls = self.cls("geometry_msgs/msg/Point")
+        quaternion_cls = self.cls("geometry_msgs/msg/Quaternion")
+        poses = []
+        append = poses.append
+        for s, ns, (x, y, z), (qx, qy, qz, qw) in zip(secs, nanosecs, positions, orientations):
+            stamp = new(time_cls)
+            stamp._sec, stamp._nanosec, stamp._check_fields = s, ns, False
+            header = new(header_cls)
+            header._stamp, header._frame_id, header._check_fields = stamp, frame_id, False
+            point = new(point_cls)
+            point._x, point._y, point._z, point._check_fields = x, y, z, False
+            quaternion = new(quaternion_cls)
+            quaternion._x, quaternion._y, quaternion._z, quaternion._w = qx, qy, qz, qw
+            quaternion._check_fields = False
+            pose = new(pose_cls)
+            pose._position, pose._orientation, pose._check_fields = point, quaternion, False
+            ps = new(pose_stamped_cls)
+            ps._header, ps._pose, ps._check_fields = header, pose, False
+            append(ps)
+        return poses
+
+    def _poses_by_properties(self, frame_id, secs, nanosecs, positions, orientations):
         pose_stamped = self.cls("geometry_msgs/msg/PoseStamped")
         poses = []
         append = poses.append
@@ -77,11 +148,7 @@ class RclpyMessageFactory(MessageFactory):
             q.z = qz
             q.w = qw
             append(ps)
-        path = self.cls("nav_msgs/msg/Path")()
-        path.header.frame_id = frame_id
-        path.header.stamp.sec, path.header.stamp.nanosec = header_stamp
-        path.poses = poses
-        return path
+        return poses
 
 
 def rclpy_factory():
@@ -118,13 +185,21 @@ class CoreNode(Node):
         """Publish ``msg`` on the endpoint ``name`` (thread-safe; used by the cores)."""
         self._publishers_by_name[name].publish(msg)
 
+    def subscriber_count(self, name):
+        """How many subscriptions the endpoint ``name``'s publisher has matched."""
+        return self._publishers_by_name[name].get_subscription_count()
+
     def wire(self, node_key, core, parameters=None):
         """Create every endpoint and timer of ``node_key`` bound to ``core``'s handlers."""
         log = self.get_logger()
         for e in ENDPOINTS[node_key]:
             if e.kind == "pub":
+                extra = {}
+                if e.on_matched:
+                    extra["event_callbacks"] = PublisherEventCallbacks(
+                        matched=self._guard_matched(e, getattr(core, e.on_matched)))
                 self._publishers_by_name[e.name] = self.create_publisher(
-                    message_type(e.type), e.name, PROFILES[e.qos])
+                    message_type(e.type), e.name, PROFILES[e.qos], **extra)
             elif e.kind == "sub":
                 self._endpoints.append(self.create_subscription(
                     message_type(e.type), e.name, self._guard_topic(e, getattr(core, e.handler)),
@@ -144,6 +219,18 @@ class CoreNode(Node):
         log.info("QoS " + "; ".join(qos))
 
     # ------------------------------------------------------------------ guards
+    def _guard_matched(self, endpoint, handler):
+        def callback(info):
+            if info.current_count_change <= 0:
+                return          # a subscriber left
+            try:
+                handler()
+            except Exception as exc:  # noqa: BLE001
+                if self.context.ok():
+                    self.get_logger().error(f"{endpoint.name} matched: {exc!r}\n"
+                                            f"{traceback.format_exc()}")
+        return callback
+
     def _guard_topic(self, endpoint, handler):
         def callback(msg):
             try:
@@ -202,6 +289,12 @@ def spin_node(node_class, make_executor, args=None) -> int:
     what they hold there: the collector its store) and calls ``rclpy.try_shutdown()``. A
     signal that arrives while the node is being built ends the node cleanly as well.
 
+    Before spinning, ``gc.freeze()`` moves everything built so far (the imported numpy, scipy
+    and message modules, the node, the model) out of the collector's generations: a full
+    collection, which a plan's thousands of message objects trigger now and then, then scans
+    only what was made since, and the plan service's p99 drops from about 8 ms to 1.6 ms of
+    Path building (``bench/ros_plan.py``).
+
     Returns
     -------
     int
@@ -214,6 +307,7 @@ def spin_node(node_class, make_executor, args=None) -> int:
         node = node_class()
         executor = make_executor()
         executor.add_node(node)
+        gc.freeze()
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -9,20 +9,25 @@ process (``python -m pndmp_ros.trajectory_server``, a fresh namespace, the model
 in this run:
 
 - round trip: ``call_async`` to the answer, in the client;
+- the same round trip to a second server process that answers one prebuilt response and does
+  nothing else (:func:`prebuilt_server`): what rclpy and DDS alone cost, the best any server
+  written with rclpy can do;
 - ``handle_plan`` of :class:`TrajectoryServerCore` (plan + response build), in this process,
   with the rclpy factory's fast path and with the generic per-message factory;
 - the Path build alone (``arrays_to_path``), fast path and generic;
 - the floor no server can beat: rclpy ``serialize_message`` + ``deserialize_message`` of the
   same response (and each alone).
 
-Ratios are against the floor's p50. Before that (and also without ROS) it prints how many poses
-a plan has for several ``n_points`` and ``duration`` (the settling tail adds poses at the same
-step). The model: PNDMP (4 components, seed 0) fitted on 6 seeded synthetic reaches of 200
-samples over 2 s. Without rclpy it prints why the ROS part is skipped and exits 0.
+Every measure runs in blocks of 25 samples in turn until each has ``--n`` (so all rows see the
+same machine). Ratios are against the floor's p50. Before that (and also without ROS) it prints
+how many poses a plan has for several ``n_points`` and ``duration`` (the settling tail adds
+poses at the same step). The model: PNDMP (4 components, seed 0) fitted on 6 seeded synthetic
+reaches of 200 samples over 2 s. Without rclpy it prints why the ROS part is skipped and exits 0.
 """
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import os
 import signal
@@ -42,6 +47,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 START = np.array([0.4, -0.2, 0.3])
 GOAL = np.array([0.5, 0.2, 0.2])
 SEED = 0
+BLOCK = 25          # samples of one measure in a row (see ros_table)
 
 
 class _Quiet:
@@ -71,15 +77,6 @@ def _stats(seconds):
     return float(np.percentile(ms, 50)), float(np.percentile(ms, 99)), float(ms.max())
 
 
-def _time(fn, n):
-    out = []
-    for _ in range(n):
-        t0 = time.perf_counter()
-        fn()
-        out.append(time.perf_counter() - t0)
-    return out
-
-
 def poses_table(model):
     """Print the number of poses of a plan for several n_points and durations."""
     print("poses per plan (n_points, duration -> poses; 0 = the model's)")
@@ -105,8 +102,57 @@ def _wait_for(predicate, timeout):
     return True
 
 
+def _request(GetPlan):
+    request = GetPlan.Request()
+    p, g = request.start.pose.position, request.goal.pose.position
+    p.x, p.y, p.z = (float(v) for v in START)
+    g.x, g.y, g.z = (float(v) for v in GOAL)
+    return request
+
+
+def prebuilt_server(cdr_path, namespace):
+    """Serve ``plan`` by answering every request with one prebuilt response (a baseline).
+
+    The response is read from ``cdr_path`` (CDR of a ``nav_msgs/srv/GetPlan_Response``) once;
+    the node does nothing per request but hand it back, so its round trip is what rclpy and
+    DDS cost for this Path on this machine, with a server that takes no time.
+    """
+    import rclpy
+    from nav_msgs.srv import GetPlan
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.serialization import deserialize_message
+
+    with open(cdr_path, "rb") as fh:
+        response = deserialize_message(fh.read(), GetPlan.Response)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    rclpy.init()
+    node = rclpy.create_node("pndmp_bench_prebuilt", namespace=namespace)
+    executor = SingleThreadedExecutor()
+    try:
+        node.create_service(GetPlan, "plan", lambda request, unused: response)
+        executor.add_node(node)
+        gc.freeze()
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def _stop(process):
+    os.killpg(os.getpgid(process.pid), signal.SIGINT)
+    try:
+        return process.wait(timeout=30)
+    except subprocess.TimeoutExpired:
+        os.killpg(os.getpgid(process.pid), signal.SIGKILL)
+        return process.wait()
+
+
 def ros_table(model, model_path, args):
-    """Start the server, measure, print the table; returns the server's exit code."""
+    """Start the servers, measure, print the table; returns the trajectory server's exit code."""
     import rclpy
     from nav_msgs.srv import GetPlan
     from rclpy.executors import SingleThreadedExecutor
@@ -119,99 +165,118 @@ def ros_table(model, model_path, args):
     ns = f"/pndmp_bench_{os.getpid()}"
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(
         [ROOT] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]))
+    request = _request(GetPlan)
+    fast = rclpy_factory()
+    core = TrajectoryServerCore(fast, negative_weight=0.0, duration=args.duration,
+                                n_points=args.n_points, log=_Quiet())
+    core.set_model(model)
+    response = core.handle_plan(request, 1.7e9)
+    data = serialize_message(response)
+    cdr_path = os.path.join(os.path.dirname(model_path), "response.cdr")
+    with open(cdr_path, "wb") as fh:
+        fh.write(data)
     server = subprocess.Popen(
         [sys.executable, "-m", "pndmp_ros.trajectory_server", "--ros-args", "-r",
          f"__ns:={ns}", "-p", f"model_path:={model_path}", "-p", f"n_points:={args.n_points}",
          "-p", f"duration:={float(args.duration)}", "-p", "negative_weight:=0.0",
          "--log-level", "warn"],
         env=env, start_new_session=True)
+    prebuilt = subprocess.Popen(
+        [sys.executable, "-m", "pndmp_ros.plan_benchmark", "--prebuilt-server", cdr_path,
+         f"{ns}_prebuilt"], env=env, start_new_session=True)
     rclpy.init()
     node = rclpy.create_node("pndmp_bench_client")
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
-        client = node.create_client(GetPlan, f"{ns}/plan")
-        if not client.wait_for_service(timeout_sec=60.0):
-            raise RuntimeError(f"the server did not offer {ns}/plan within 60 s")
-        request = GetPlan.Request()
-        p, g = request.start.pose.position, request.goal.pose.position
-        p.x, p.y, p.z = (float(v) for v in START)
-        g.x, g.y, g.z = (float(v) for v in GOAL)
+        def caller(service):
+            client = node.create_client(GetPlan, service)
+            if not client.wait_for_service(timeout_sec=60.0):
+                raise RuntimeError(f"no server offered {service} within 60 s")
 
-        def call():
-            future = client.call_async(request)
-            executor.spin_until_future_complete(future, timeout_sec=10.0)
-            if not future.done():
-                raise RuntimeError("a plan request timed out (10 s)")
-            return future.result()
+            def call():
+                # spin_once until done, not spin_until_future_complete: in rclpy 7.1 (Jazzy)
+                # each spin_until_future_complete leaves its future's done-callback tasks in
+                # the executor, never cleaned while work is pending, so every later call
+                # spins once more per stale task (3 more per request here: the round trip
+                # doubled over 600 requests when measured)
+                future = client.call_async(request)
+                deadline = time.monotonic() + 10.0
+                while not future.done():
+                    if time.monotonic() > deadline:
+                        raise RuntimeError(f"a request to {service} timed out (10 s)")
+                    executor.spin_once(timeout_sec=1.0)
+                return future.result()
+            return call
 
+        call = caller(f"{ns}/plan")
+        call_prebuilt = caller(f"{ns}_prebuilt/plan")
         if not _wait_for(lambda: len(call().plan.poses) > 0, 30.0):
             raise RuntimeError("the server answered empty plans for 30 s (model not loaded)")
-        for _ in range(20):                                     # warm-up
-            call()
         sizes = []
-        round_trip = []
-        for _ in range(args.n):
-            t0 = time.perf_counter()
-            response = call()
-            round_trip.append(time.perf_counter() - t0)
-            sizes.append(len(response.plan.poses))
-
-        # in this process: the server's work and the serialisation floor, same request
-        fast = rclpy_factory()
+        now = 1.7e9
+        measures = {
+            "round trip (client, other process)": lambda: sizes.append(len(call().plan.poses)),
+            "round trip, server answering prebuilt": call_prebuilt,
+        }
         generic = MessageFactory(message_type, sequences="array")
-        rows = {}
         for name, factory in (("fast", fast), ("generic", generic)):
-            core = TrajectoryServerCore(factory, negative_weight=0.0, duration=args.duration,
-                                        n_points=args.n_points, log=_Quiet())
-            core.set_model(model)
-            now = 1.7e9
-            for _ in range(20):
-                core.handle_plan(request, now)
-            rows[f"handle_plan, {name} factory"] = _time(
-                lambda core=core: core.handle_plan(request, now), args.n)
-            result = core.plan(START, GOAL)
-            rows[f"Path build only, {name} factory"] = _time(
+            in_process = TrajectoryServerCore(
+                factory, negative_weight=0.0, duration=args.duration, n_points=args.n_points,
+                log=_Quiet())
+            in_process.set_model(model)
+            result = in_process.plan(START, GOAL)
+            measures[f"handle_plan, {name} factory"] = (
+                lambda c=in_process: c.handle_plan(request, now))
+            measures[f"Path build only, {name} factory"] = (
                 lambda f=factory, r=result: cv.arrays_to_path(
                     f, r.times, r.positions, frame_id="world", stamp=now,
-                    orientations=r.orientation), args.n)
-        answer = TrajectoryServerCore(fast, negative_weight=0.0, duration=args.duration,
-                                      n_points=args.n_points, log=_Quiet())
-        answer.set_model(model)
-        response = answer.handle_plan(request, 1.7e9)
-        data = serialize_message(response)
+                    orientations=r.orientation))
         response_type = type(response)
-        rows["serialise (rclpy)"] = _time(lambda: serialize_message(response), args.n)
-        rows["deserialise (rclpy)"] = _time(lambda: deserialize_message(data, response_type),
-                                            args.n)
-        floor = _time(lambda: deserialize_message(serialize_message(response), response_type),
-                      args.n)
+        measures["serialise (rclpy)"] = lambda: serialize_message(response)
+        measures["deserialise (rclpy)"] = lambda: deserialize_message(data, response_type)
+        measures["floor"] = lambda: deserialize_message(serialize_message(response),
+                                                        response_type)
+        for fn in measures.values():                            # warm-up
+            for _ in range(20):
+                fn()
+        gc.freeze()                     # as spin_node does in the server, before spinning
+        rows = {name: [] for name in measures}
+        # in blocks: BLOCK samples of each measure in turn, until each has --n, so that every
+        # row sees the same machine (a shared machine's speed drifts by 2x over minutes) while
+        # each measure still runs back to back, as a server answering a stream of requests does
+        for start in range(0, args.n, BLOCK):
+            for name, fn in measures.items():
+                samples = rows[name]
+                for _ in range(min(BLOCK, args.n - start)):
+                    t0 = time.perf_counter()
+                    fn()
+                    samples.append(time.perf_counter() - t0)
+        floor = rows.pop("floor")
     finally:
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
-        os.killpg(os.getpgid(server.pid), signal.SIGINT)
-        try:
-            server_rc = server.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            os.killpg(os.getpgid(server.pid), signal.SIGKILL)
-            server_rc = server.wait()
+        _stop(prebuilt)
+        server_rc = _stop(server)
 
     floor_p50 = _stats(floor)[0]
     print(f"plan service, {args.n} requests, {min(sizes)}-{max(sizes)} poses per plan "
           f"({len(data)} bytes CDR), loopback DDS ({os.environ.get('RMW_IMPLEMENTATION', '')})")
-    print(f"{'measure':<36} | {'p50 ms':>7} | {'p99 ms':>7} | {'max ms':>7} | "
+    print(f"{'measure':<38} | {'p50 ms':>7} | {'p99 ms':>7} | {'max ms':>7} | "
           f"{'p50 / floor':>11}")
-    print("-" * 80)
-    table = [("round trip (client, other process)", round_trip)] + list(rows.items()) + [
-        ("floor: serialise + deserialise", floor)]
+    print("-" * 82)
+    table = list(rows.items()) + [("floor: serialise + deserialise", floor)]
     for name, values in table:
         p50, p99, top = _stats(values)
-        print(f"{name:<36} | {p50:7.2f} | {p99:7.2f} | {top:7.2f} | {p50 / floor_p50:11.2f}")
+        print(f"{name:<38} | {p50:7.2f} | {p99:7.2f} | {top:7.2f} | {p50 / floor_p50:11.2f}")
     print()
-    handle = _stats(rows["handle_plan, fast factory"])[0]
+    handle = _stats(rows.get("handle_plan, fast factory", [0.0]))[0]
+    round_trip = _stats(rows["round trip (client, other process)"])[0]
+    baseline = _stats(rows["round trip, server answering prebuilt"])[0]
     print(f"targets (issue 11): handle_plan <= 3 ms for ~400 poses: {handle:.2f} ms; round trip "
-          f"p50 <= 1.5 x floor: {_stats(round_trip)[0] / floor_p50:.2f} x")
+          f"p50 <= 1.5 x floor: {round_trip / floor_p50:.2f} x (a server answering a prebuilt "
+          f"Path: {baseline / floor_p50:.2f} x)")
     print(f"server exit code after SIGINT: {server_rc}")
     return server_rc
 
@@ -224,11 +289,15 @@ def build_parser():
                         help="the server's n_points parameter (0: the model's)")
     parser.add_argument("--duration", type=float, default=0.0,
                         help="the server's duration parameter, s (0: the model's)")
+    parser.add_argument("--prebuilt-server", nargs=2, metavar=("CDR_FILE", "NAMESPACE"),
+                        help=argparse.SUPPRESS)     # the baseline server, run by this script
     return parser
 
 
 def main(argv=None):
     args = build_parser().parse_args(argv)
+    if args.prebuilt_server:
+        return prebuilt_server(*args.prebuilt_server)
     print(f"load average (1, 5, 15 min): {' '.join(f'{v:.2f}' for v in os.getloadavg())}; "
           f"seed {SEED}")
     model = PNDMP(n_components=4, negative_weight=0.0, random_state=SEED).fit(_demos())

@@ -3,17 +3,17 @@
 A thin shell over :class:`pndmp_ros._logic.TrajectoryServerCore`: it declares the parameters,
 loads ``model_path`` if present, subscribes ``model`` (std_msgs/String, JSON, reliable +
 transient local) and swaps the model atomically, publishes every plan it serves on
-``planned_path`` (nav_msgs/Path, reliable + transient local, depth 1, for RViz), and lets
+``planned_path`` (nav_msgs/Path, reliable + transient local, depth 1, for RViz; only while it
+has a subscriber, and the newest plan again when one joins, from the matched event), and lets
 ``negative_weight`` change at run time (screened in the on-set callback, applied in the
 post-set callback).
 
 Run: ``ros2 run pndmp trajectory_server``.
 """
 import sys
-from functools import partial
 
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.executors import MultiThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 
 from ._logic import TrajectoryServerCore
 from ._node import CoreNode, spin_node
@@ -30,7 +30,7 @@ class TrajectoryServer(CoreNode):
         self.core = TrajectoryServerCore(
             self.factory, frame_id=p["frame_id"], negative_weight=p["negative_weight"],
             duration=p["duration"], n_points=p["n_points"], log=self.get_logger(),
-            publish=self.publish)
+            publish=self.publish, subscriber_count=self.subscriber_count)
         self.core.load_model_file(p["model_path"])
         self.wire("trajectory_server", self.core, p)
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -60,8 +60,15 @@ class TrajectoryServer(CoreNode):
 
 
 def main(args=None) -> int:
-    """Entry point of ``ros2 run pndmp trajectory_server``."""
-    return spin_node(TrajectoryServer, partial(MultiThreadedExecutor, num_threads=3), args)
+    """Entry point of ``ros2 run pndmp trajectory_server``.
+
+    A single-threaded executor: a plan takes about 3 ms, so the model subscription and the
+    parameter services lose nothing by waiting for it, and a multi-threaded executor's
+    threads contend for the GIL with the response's serialisation (the round trip, as a
+    ratio of rclpy's serialise + deserialise floor, measured 1.29-1.38 single-threaded
+    against 1.82-2.01 with three threads: docs/decisions/ros.md, "The plan service").
+    """
+    return spin_node(TrajectoryServer, SingleThreadedExecutor, args)
 
 
 if __name__ == "__main__":

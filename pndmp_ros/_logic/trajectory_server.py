@@ -5,7 +5,8 @@ whatever arrives meanwhile; a new model is fully parsed and checked before the r
 replaced (one assignment), so a request never sees half a model. Before the first model, a
 plan answers an empty Path and says why. Every plan served (a non-empty Path) is also
 published on ``planned_path`` for RViz, from a :class:`LatestPublisher` thread, after the
-answer has been handed back.
+answer has been handed back, and only while the topic has a subscriber: the newest plan is
+held otherwise and published when one comes (:meth:`TrajectoryServerCore.on_planned_path_matched`).
 """
 from __future__ import annotations
 
@@ -83,13 +84,19 @@ class TrajectoryServerCore:
         Gets ``info``/``warning`` with formatted strings (an rclpy logger works).
     publish : callable or None
         ``publish(endpoint_name, msg)``; every plan served goes to ``"planned_path"``.
+    subscriber_count : callable or None
+        ``subscriber_count(endpoint_name) -> int``; when given, a plan is published only while
+        ``"planned_path"`` has a subscriber (held otherwise). None publishes every plan.
     """
 
     def __init__(self, factory=None, *, frame_id="world", negative_weight=0.5, duration=0.0,
-                 n_points=0, log=None, publish=None):
+                 n_points=0, log=None, publish=None, subscriber_count=None):
         self.factory = factory
+        wanted = None if subscriber_count is None else (
+            lambda: subscriber_count("planned_path") > 0)
         self._planned = None if publish is None else LatestPublisher(
-            lambda msg: publish("planned_path", msg), name="pndmp-planned-path", log=log)
+            lambda msg: publish("planned_path", msg), name="pndmp-planned-path", log=log,
+            wanted=wanted)
         self.frame_id = str(frame_id)
         self.duration = float(duration)
         self.n_points = int(n_points)
@@ -238,6 +245,11 @@ class TrajectoryServerCore:
         if result.ok and self._planned is not None:
             self._planned.submit(path)
         return self.factory.make("nav_msgs/srv/GetPlan_Response", plan=path)
+
+    def on_planned_path_matched(self):
+        """A subscriber joined ``planned_path``: publish the newest plan served (if any)."""
+        if self._planned is not None:
+            self._planned.republish()
 
     def flush(self, timeout=None):
         """Wait until the plans handed to ``planned_path`` are published; False on timeout."""

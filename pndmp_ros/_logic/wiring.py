@@ -29,6 +29,7 @@ class Endpoint:
     handler: str = ""
     group: str = "main"
     description: str = ""
+    on_matched: str = ""        # pub: core method called when a subscriber joins
 
 
 @dataclass(frozen=True)
@@ -48,7 +49,9 @@ ENDPOINTS = {
         Endpoint("sub", "model", "std_msgs/msg/String", "MODEL", "on_model", group="model",
                  description="PNDMP model (JSON); swapped atomically"),
         Endpoint("pub", "planned_path", "nav_msgs/msg/Path", "LATCHED",
-                 description="every plan served, for RViz (published after the answer)"),
+                 on_matched="on_planned_path_matched",
+                 description="every plan served, for RViz (published after the answer, "
+                             "while subscribed)"),
     ),
     "demo_collector": (
         Endpoint("sub", "demonstrations", "nav_msgs/msg/Path", "PATH", "on_demonstration",

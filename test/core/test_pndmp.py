@@ -192,6 +192,32 @@ def test_partial_fit_keeps_the_lambda_zero_model(letter_b):
     assert_allclose(after.means, before.means, rtol=0, atol=1e-12)
 
 
+def test_cached_forcing_follows_refits_and_stays_the_models(letter_b):
+    """generate caches the forcing per (lambda, T, n): a refit must not see the old one, and
+    a caller writing into a returned array must not change the next plan."""
+    model = quiet_fit(PNDMP(n_components=4, negative_weight=0.5, random_state=0),
+                      letter_b[:4], [letter_b[5] + 1.0], dt=LETTERS_DT)
+    start, goal = letter_b[0][0], letter_b[0][-1]
+    first = model.generate(start, goal, settle=False)
+    first.force_covariance[:] = 0.0
+    first.position[:] = 0.0
+    again = model.generate(start, goal, settle=False)
+    fresh = quiet_fit(PNDMP(n_components=4, negative_weight=0.5, random_state=0),
+                      letter_b[:4], [letter_b[5] + 1.0], dt=LETTERS_DT)
+    assert_allclose(again.position, fresh.generate(start, goal, settle=False).position,
+                    rtol=0, atol=0)
+    assert np.all(np.diagonal(again.force_covariance, axis1=1, axis2=2) > 0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        model.partial_fit(negatives=[letter_b[6] - 1.0], dt=LETTERS_DT)
+        both = quiet_fit(PNDMP(n_components=4, negative_weight=0.5, random_state=0),
+                         letter_b[:4], [letter_b[5] + 1.0], dt=LETTERS_DT)
+        both.partial_fit(negatives=[letter_b[6] - 1.0], dt=LETTERS_DT)
+    after = model.generate(start, goal, settle=False).position
+    assert_allclose(after, both.generate(start, goal, settle=False).position, rtol=0, atol=0)
+    assert np.max(np.abs(after - again.position)) > 1e-6      # the refit changed the plan
+
+
 # ---------------------------------------------------------------- equivariance (hypothesis)
 
 @settings(max_examples=6, deadline=None)

@@ -103,13 +103,27 @@ def test_factory_builds_rclpy_messages():
     assert cv.camera_info_to_intrinsics(info)["fy"] == 2.0
 
 
-def test_fast_path_builds_the_same_path_as_the_generic_factory():
+def _property_factory():
+    factory = rclpy_factory()
+    factory._by_slots = False           # the fallback: fields assigned through properties
+    return factory
+
+
+def test_the_rclpy_factory_fills_slots_on_jazzy_and_honours_check_fields(monkeypatch):
+    assert rclpy_factory().builds_by_slots      # the generated classes of this rclpy agree
+    monkeypatch.setenv("ROS_PYTHON_CHECK_FIELDS", "1")
+    assert not rclpy_factory().builds_by_slots  # checks asked for: the checked setters
+
+
+@pytest.mark.parametrize("make_factory", [rclpy_factory, _property_factory],
+                         ids=["slots", "properties"])
+def test_fast_path_builds_the_same_path_as_the_generic_factory(make_factory):
     rng = np.random.default_rng(0)
     times = np.cumsum(rng.uniform(0.001, 0.02, 400))
     positions = rng.normal(size=(400, 3))
     generic = MessageFactory(message_type, sequences="array")
     for q in (cv.yaw_to_quaternion(0.3), rng.normal(size=(400, 4))):
-        fast = cv.arrays_to_path(rclpy_factory(), times, positions, frame_id="world",
+        fast = cv.arrays_to_path(make_factory(), times, positions, frame_id="world",
                                  stamp=1700000000.25, orientations=q)
         slow = cv.arrays_to_path(generic, times, positions, frame_id="world",
                                  stamp=1700000000.25, orientations=q)

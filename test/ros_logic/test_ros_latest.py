@@ -53,3 +53,24 @@ def test_an_exception_in_publish_is_logged_and_the_thread_goes_on(caplog):
     assert pub.flush(timeout=5)
     assert calls == [1, 2] and "publish failed, value dropped" in caplog.text
     pub.close()
+
+
+def test_values_nobody_wants_are_held_and_the_newest_is_republished_on_demand():
+    seen = []
+    listeners = [0]
+    pub = LatestPublisher(seen.append, wanted=lambda: listeners[0] > 0)
+    pub.republish()                    # nothing submitted yet: no-op
+    for value in (1, 2, 3):
+        pub.submit(value)
+        assert pub.flush(timeout=5)
+    assert seen == [] and pub.held == 3 and pub.latest == 3
+    listeners[0] = 1                   # a subscriber joins
+    pub.republish()
+    assert pub.flush(timeout=5)
+    assert seen == [3]
+    pub.submit(4)
+    assert pub.flush(timeout=5)
+    assert seen == [3, 4] and pub.published == 2 and pub.held == 3
+    pub.close()
+    pub.republish()                    # after close: nothing
+    assert seen == [3, 4]

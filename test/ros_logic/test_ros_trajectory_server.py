@@ -188,3 +188,25 @@ def test_every_plan_served_is_published_on_planned_path(factory, model, typestor
         assert len(published) == 2
     finally:
         server.close()
+
+
+def test_plans_are_published_only_while_planned_path_has_a_subscriber(factory, model):
+    published = []
+    subscribers = {"planned_path": 0}
+    server = TrajectoryServerCore(factory, frame_id="world", negative_weight=0.0,
+                                  publish=lambda name, msg: published.append(msg),
+                                  subscriber_count=subscribers.__getitem__)
+    try:
+        server.set_model(model)
+        server.on_planned_path_matched()                    # no plan yet: nothing to send
+        first = server.handle_plan(plan_request(factory, START, GOAL), now=4.0)
+        newest = server.handle_plan(plan_request(factory, START, GOAL + 0.01), now=5.0)
+        assert server.flush(timeout=5) and published == []  # held: nobody listens
+        subscribers["planned_path"] = 1                     # RViz opens
+        server.on_planned_path_matched()
+        assert server.flush(timeout=5)
+        assert len(published) == 1 and published[0] == newest.plan != first.plan
+        again = server.handle_plan(plan_request(factory, START, GOAL), now=6.0)
+        assert server.flush(timeout=5) and published[-1] == again.plan and len(published) == 2
+    finally:
+        server.close()
