@@ -3,8 +3,8 @@
 - ``obstacle2d``: the four circle cases of :mod:`.obstacle2d` (positives on both sides).
 - ``graded2d-inside`` / ``graded2d-outside``: one-sided positives (every arc bulges to +y,
   ``y = h sin(pi u)``, ``h = 2 + 0.3 N(0, 1)``, 8 per demonstration seed) and a circle of
-  radius 1 at x = 5 that penetrates the lambda = 0 plan by ``f * spread`` (clearance deficit
-  including the margin 0.1), ``spread`` the range of the positives' peak heights, ``f`` in
+  radius ``max(1, depth + 0.5)`` (:func:`graded_radius`) at x = 5 that penetrates the
+  lambda = 0 plan by ``f * spread`` (clearance deficit including the margin 0.1), ``spread`` the range of the positives' peak heights, ``f`` in
   :data:`GRADED_FRACTIONS` (a graze to beyond the spread). *inside*: the circle stands under
   the plan, between the arcs and the straight line (the plan must move outward, beyond the
   demonstrations); *outside*: above the plan (it must move inward).
@@ -206,6 +206,17 @@ def graded_positives(seed, n_positives=8, n_points=200, duration=2.0):
     return demos
 
 
+def graded_radius(depth):
+    """Radius of the graded suite's circle for a penetration ``depth``: ``max(1, depth + 0.5)``.
+
+    A circle cannot be penetrated deeper than its radius plus the margin (the plan then runs
+    through its centre), and the deepest cases (1.5 spreads, about 1.9) exceed the radius 1 of
+    the shallow ones; growing the circle keeps its centre at least 0.6 off the plan on the
+    obstacle's side, so which side is away stays unambiguous.
+    """
+    return max(GRADED_RADIUS, depth + 0.5)
+
+
 def place_circle(plan, x, radius, depth, side, *, margin=MARGIN_2D, tol=1e-9, max_steps=50):
     """Centre (2,) of a circle at abscissa ``x`` that ``plan`` penetrates by ``depth``.
 
@@ -213,6 +224,9 @@ def place_circle(plan, x, radius, depth, side, *, margin=MARGIN_2D, tol=1e-9, ma
     executor's clearance (``|q - c| - radius - margin``, which falls one for one as the
     centre moves towards the plan).
     """
+    if not depth < radius + margin:
+        raise ValueError(f"depth must be below radius + margin = {radius + margin:g} (a "
+                         f"deeper circle has the plan through its centre), got {depth:g}.")
     sign = -1.0 if side == "inside" else 1.0
     y_plan = float(np.interp(x, plan[:, 0], plan[:, 1]))
     cy = y_plan + sign * (radius + margin - depth)
@@ -239,11 +253,13 @@ def graded_cases(seeds, *, fractions=GRADED_FRACTIONS, sides=("inside", "outside
         for side in sides:
             for f in fractions:
                 depth = f * spread
-                center = place_circle(plan, GRADED_X, GRADED_RADIUS, depth, side)
+                radius = graded_radius(depth)
+                center = place_circle(plan, GRADED_X, radius, depth, side)
                 yield _circle_case(f"graded2d-{side}", f"seed {seed}, {f:g} spread",
-                                   positives, center, GRADED_RADIUS, seed, n_components,
+                                   positives, center, radius, seed, n_components,
                                    n_points, dict(seed=seed, side=side, depth=depth,
-                                                  depth_fraction=f, spread=spread))
+                                                  depth_fraction=f, spread=spread,
+                                                  radius=radius))
 
 
 # --------------------------------------------------------------------------- 3-D builders

@@ -148,6 +148,20 @@ def test_graded_cases_penetrate_by_the_declared_depths():
     with pytest.raises(RuntimeError, match="must converge"):
         place_circle(np.column_stack([np.linspace(0, 10, 50), np.zeros(50)]), 5.0, 1.0, 0.5,
                      "inside", max_steps=0)
+    with pytest.raises(ValueError, match="depth must be below radius"):
+        place_circle(np.column_stack([np.linspace(0, 10, 50), np.zeros(50)]), 5.0, 1.0, 1.2,
+                     "inside")
+
+
+def test_the_deepest_graded_case_is_placed_for_a_wide_seed_inside():
+    """Seed 1's arcs spread wider than 1.1 / 1.5: its 1.5-spread circle needs radius > 1."""
+    deepest = list(build_cases("graded2d-inside", 1, quick=True, n_components_2d=4))[-1]
+    meta = deepest.meta
+    assert meta["depth"] > 1.1 and meta["radius"] == pytest.approx(meta["depth"] + 0.5)
+    plan = shape_of(deepest.make_model(0.0).generate(START, GOAL))
+    assert meta["center"][1] < np.interp(5.0, plan[:, 0], plan[:, 1])       # under the plan
+    outcome = deepest.make_executor().execute(Plan(plan))
+    assert outcome.min_clearance == pytest.approx(-meta["depth"], abs=1e-6)
 
 
 def test_unknown_names_and_a_missing_extra_are_clear_errors(tmp_path, monkeypatch):
