@@ -38,6 +38,16 @@
     negative_push: 0.5
     # informative negative: half-width of the smooth window around a contact [samples]
     negative_window: 30
+    # how a failed rollout becomes a training negative: target (the converging loop of spec 7, the default) or informative (the rollout pushed into the obstacle)
+    negative_mode: "target"
+    # target loop: displacement as a fraction of the deepest contact's depth [fraction]
+    target_push: 1.2
+    # target loop: integral gain of the target per failure region [dimensionless]
+    target_gain: 0.6
+    # target loop: ramp of the force-domain bump [samples]
+    target_ramp: 60
+    # target loop: clearance the negatives aim for beyond the contacts' penetration [m]
+    target_margin: 0.003
     # a mark_negative with no unmarked rollout waits this long for the next rollout [s]
     mark_timeout: 5.0
     # demonstrations that move less (largest per-axis range) are refused [m]

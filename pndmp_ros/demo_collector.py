@@ -43,6 +43,9 @@ class DemoCollector(CoreNode):
                           "negative_weight": p["train_negative_weight"],
                           "random_state": p["random_seed"]},
             negative_push=p["negative_push"], negative_window=p["negative_window"],
+            negative_mode=p["negative_mode"], target_push=p["target_push"],
+            target_gain=p["target_gain"], target_ramp=p["target_ramp"],
+            target_margin=p["target_margin"],
             mark_timeout=p["mark_timeout"], min_extent=p["min_extent"],
             min_relative_extent=p["min_relative_extent"], log=self.get_logger())
         self.wire("demo_collector", self.core, p)

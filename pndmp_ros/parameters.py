@@ -79,6 +79,18 @@ PARAMETERS = {
                   0.0, 100.0),
         ParamSpec("negative_window", 30, "informative negative: half-width of the smooth "
                                          "window around a contact", "samples", 1, 100000),
+        ParamSpec("negative_mode", "target", "how a failed rollout becomes a training "
+                                             "negative: target (the converging loop of spec "
+                                             "7, the default) or informative (the rollout "
+                                             "pushed into the obstacle)"),
+        ParamSpec("target_push", 1.2, "target loop: displacement as a fraction of the "
+                                      "deepest contact's depth", "fraction", 0.0, 100.0),
+        ParamSpec("target_gain", 0.6, "target loop: integral gain of the target per failure "
+                                      "region", "dimensionless", 0.0, 10.0),
+        ParamSpec("target_ramp", 60, "target loop: ramp of the force-domain bump", "samples",
+                  1, 100000),
+        ParamSpec("target_margin", 0.003, "target loop: clearance the negatives aim for "
+                                          "beyond the contacts' penetration", "m", 0.0, 1.0),
         ParamSpec("mark_timeout", 5.0, "a mark_negative with no unmarked rollout waits this "
                                        "long for the next rollout", "s", 0.0, 3600.0),
         ParamSpec("min_extent", 0.001, "demonstrations that move less (largest per-axis "

@@ -134,6 +134,21 @@ def test_fast_path_builds_the_same_path_as_the_generic_factory(make_factory):
         np.testing.assert_allclose(back.stamps, 1700000000.25 + times, rtol=0, atol=1e-9)
 
 
+def test_the_collector_takes_its_negative_building_from_parameters(ros, tmp_path):
+    context, add, _ = ros
+    node = add(DemoCollector(context=context, namespace="p", parameter_overrides=[
+        Parameter("data_dir", value=str(tmp_path / "data")),
+        Parameter("negative_mode", value="informative"), Parameter("target_push", value=1.5),
+        Parameter("target_gain", value=0.4), Parameter("target_ramp", value=20),
+        Parameter("target_margin", value=0.01)]))
+    core = node.core
+    assert (core.negative_mode, core.target_push, core.target_gain, core.target_ramp,
+            core.target_margin) == ("informative", 1.5, 0.4, 20, 0.01)
+    default = add(DemoCollector(context=context, namespace="q", parameter_overrides=[
+        Parameter("data_dir", value=str(tmp_path / "other"))]))
+    assert default.core.negative_mode == "target"
+
+
 def test_planned_path_and_markers_reach_a_late_subscriber(ros, tmp_path):
     context, add, thread = ros
     data_dir = tmp_path / "data"
