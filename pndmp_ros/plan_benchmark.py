@@ -1,6 +1,8 @@
 """The ``plan`` service: round trip over loopback DDS against the rclpy serialisation floor.
 
 Run:  python3 bench/ros_plan.py  [--n 500] [--n-points 0] [--duration 0]
+                                 [--server-executor single|multi]
+                                 [--client-wait spin_once|spin_until_future_complete]
 (this module holds the code because rclpy is imported only inside ``pndmp_ros``)
 
 With a ROS 2 Jazzy setup sourced (rclpy importable) it starts the trajectory server as its own
@@ -142,6 +144,20 @@ def prebuilt_server(cdr_path, namespace):
     return 0
 
 
+def trajectory_server(executor, ros_args):
+    """Run the trajectory server node with a single- or multi-threaded executor."""
+    from functools import partial
+
+    from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
+
+    from pndmp_ros._node import spin_node
+    from pndmp_ros.trajectory_server import TrajectoryServer
+
+    make = SingleThreadedExecutor if executor == "single" else partial(
+        MultiThreadedExecutor, num_threads=3)
+    return spin_node(TrajectoryServer, make, [sys.argv[0]] + list(ros_args))
+
+
 def _stop(process):
     os.killpg(os.getpgid(process.pid), signal.SIGINT)
     try:
@@ -176,7 +192,8 @@ def ros_table(model, model_path, args):
     with open(cdr_path, "wb") as fh:
         fh.write(data)
     server = subprocess.Popen(
-        [sys.executable, "-m", "pndmp_ros.trajectory_server", "--ros-args", "-r",
+        [sys.executable, "-m", "pndmp_ros.plan_benchmark", "--trajectory-server",
+         args.server_executor, "--ros-args", "-r",
          f"__ns:={ns}", "-p", f"model_path:={model_path}", "-p", f"n_points:={args.n_points}",
          "-p", f"duration:={float(args.duration)}", "-p", "negative_weight:=0.0",
          "--log-level", "warn"],
@@ -201,6 +218,8 @@ def ros_table(model, model_path, args):
                 # spins once more per stale task (3 more per request here: the round trip
                 # doubled over 600 requests when measured)
                 future = client.call_async(request)
+                if args.client_wait == "spin_until_future_complete":
+                    executor.spin_until_future_complete(future, timeout_sec=10.0)
                 deadline = time.monotonic() + 10.0
                 while not future.done():
                     if time.monotonic() > deadline:
@@ -277,7 +296,8 @@ def ros_table(model, model_path, args):
     print(f"targets (issue 11): handle_plan <= 3 ms for ~400 poses: {handle:.2f} ms; round trip "
           f"p50 <= 1.5 x floor: {round_trip / floor_p50:.2f} x (a server answering a prebuilt "
           f"Path: {baseline / floor_p50:.2f} x)")
-    print(f"server exit code after SIGINT: {server_rc}")
+    print(f"trajectory server executor: {args.server_executor}; client waits with "
+          f"{args.client_wait}; server exit code after SIGINT: {server_rc}")
     return server_rc
 
 
@@ -289,13 +309,26 @@ def build_parser():
                         help="the server's n_points parameter (0: the model's)")
     parser.add_argument("--duration", type=float, default=0.0,
                         help="the server's duration parameter, s (0: the model's)")
+    parser.add_argument("--server-executor", choices=("single", "multi"), default="single",
+                        help="the trajectory server's executor: single (its main's) or "
+                             "multi (MultiThreadedExecutor, 3 threads); default single")
+    parser.add_argument("--client-wait", choices=("spin_once", "spin_until_future_complete"),
+                        default="spin_once",
+                        help="how the client waits for an answer (default spin_once; "
+                             "spin_until_future_complete shows rclpy 7.1's stale tasks)")
+    parser.add_argument("--trajectory-server", choices=("single", "multi"),
+                        help=argparse.SUPPRESS)     # run the server node, by this script
     parser.add_argument("--prebuilt-server", nargs=2, metavar=("CDR_FILE", "NAMESPACE"),
                         help=argparse.SUPPRESS)     # the baseline server, run by this script
     return parser
 
 
 def main(argv=None):
-    args = build_parser().parse_args(argv)
+    args, ros_args = build_parser().parse_known_args(argv)
+    if args.trajectory_server:
+        return trajectory_server(args.trajectory_server, ros_args)
+    if ros_args:
+        build_parser().error(f"unrecognized arguments: {' '.join(ros_args)}")
     if args.prebuilt_server:
         return prebuilt_server(*args.prebuilt_server)
     print(f"load average (1, 5, 15 min): {' '.join(f'{v:.2f}' for v in os.getloadavg())}; "

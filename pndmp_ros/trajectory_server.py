@@ -64,9 +64,8 @@ def main(args=None) -> int:
 
     A single-threaded executor: a plan takes about 3 ms, so the model subscription and the
     parameter services lose nothing by waiting for it, and a multi-threaded executor's
-    threads contend for the GIL with the response's serialisation (the round trip, as a
-    ratio of rclpy's serialise + deserialise floor, measured 1.29-1.38 single-threaded
-    against 1.82-2.01 with three threads: docs/decisions/ros.md, "The plan service").
+    threads contend for the GIL with the response's serialisation (measurements:
+    docs/decisions/ros.md, "The plan service").
     """
     return spin_node(TrajectoryServer, SingleThreadedExecutor, args)
 
