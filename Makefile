@@ -44,6 +44,7 @@ bench: venv
 	$(PY) -m pip install --quiet -e ".[$(EXTRAS),bench]"
 	$(PY) bench/core.py
 	$(PY) bench/sim.py
+	$(PY) bench/dagger.py
 	# needs rclpy (a sourced ROS 2 Jazzy): otherwise it prints why it skips the ROS part
 	$(PY) bench/ros_plan.py
 
