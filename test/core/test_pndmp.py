@@ -302,3 +302,19 @@ def test_partial_fit_with_nothing_new_keeps_the_model():
     model.partial_fit()
     assert model.mixture_ is mixture
     assert_allclose(model.generate(demos[0][0], demos[0][-1]).position, before, rtol=0, atol=0)
+
+
+@pytest.mark.parametrize("path_top", [None, 0.0])
+def test_partial_fit_with_negatives_at_lambda_zero_keeps_a_usable_model(path_top):
+    """negative_weight = 0 (and a path top of 0) with new negatives: nothing to refit on the
+    path, and the model still plans (this used to raise IndexError)."""
+    demos = synthetic_demos(n_demos=4, n_points=80)
+    model = quiet_fit(PNDMP(n_components=3, negative_weight=0.0, path_top=path_top), demos,
+                      dt=0.01)
+    before = model.generate(demos[0][0], demos[0][-1], settle=False).position
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        model.partial_fit(negatives=[0.5 * demos[1]], dt=0.01)
+    assert len(model.negative_samples_) == 1
+    after = model.generate(demos[0][0], demos[0][-1], settle=False).position
+    assert_allclose(after, before, rtol=0, atol=1e-9)      # lambda 0 ignores the negatives
