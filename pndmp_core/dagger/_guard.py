@@ -6,7 +6,11 @@ depth scaled so the deepest equals the measured clearance deficit, times ``need_
 After a refit, plans are generated on a lambda grid; a plan is *shape-ok* when its RMSE to
 the lambda = 0 plan outside every failure window is at most the bound; the smallest
 shape-ok lambda that meets every constraint is chosen, else the shape-ok one with the best
-(largest) smallest slack.
+(largest) smallest slack. When that would be the grid's first lambda (0: back to the plan that
+failed, which the loop then repeats) and it is infeasible, the bound is doubled, at most
+``relax`` times, over the plans already generated: deep corrections move the plan beyond the
+failure windows too (the DMP's response outlasts the force bump), and a fixed bound then
+stalls the loop on lambda = 0.
 """
 from __future__ import annotations
 
@@ -69,12 +73,13 @@ class LineSearchResult:
     min_slack: float
     shape_to_p0: float
     n_shape_ok: int
+    bound: float
     grid: np.ndarray
     slacks: np.ndarray
     shapes: np.ndarray
 
 
-def lambda_line_search(generate, p0, constraints, outside, bound, grid):
+def lambda_line_search(generate, p0, constraints, outside, bound, grid, relax=2):
     """Choose the query lambda (see the module docstring).
 
     Parameters
@@ -90,6 +95,9 @@ def lambda_line_search(generate, p0, constraints, outside, bound, grid):
         Largest RMSE to ``p0`` over ``outside``; None: no bound.
     grid : array-like of float
         Candidate lambdas, increasing.
+    relax : int, default=2
+        At most this many doublings of ``bound`` when the choice would be ``grid[0]`` and
+        infeasible (0: never relax).
 
     Returns
     -------
@@ -106,7 +114,21 @@ def lambda_line_search(generate, p0, constraints, outside, bound, grid):
         shapes[k] = (float(np.sqrt(np.mean(np.sum(d[outside] ** 2, axis=1))))
                      if np.any(outside) else 0.0)
         slacks[k] = float(np.min(constraints.slack(path))) if len(constraints) else 0.0
-    ok = np.ones(len(grid), bool) if bound is None else shapes <= bound
+    used = bound
+    for attempt in range(int(relax) + 1):
+        k, ok, feasible = _choose(slacks, shapes, used)
+        if feasible[k] or k != 0 or used is None or attempt == relax:
+            break
+        used = 2.0 * used
+    return LineSearchResult(negative_weight=float(grid[k]), feasible=bool(feasible[k]),
+                            min_slack=float(slacks[k]), shape_to_p0=float(shapes[k]),
+                            n_shape_ok=int(np.sum(ok)), bound=used, grid=grid, slacks=slacks,
+                            shapes=shapes)
+
+
+def _choose(slacks, shapes, bound):
+    """Index of the chosen lambda, the shape-ok mask and the feasible mask under ``bound``."""
+    ok = np.ones(len(shapes), bool) if bound is None else shapes <= bound
     if not np.any(ok):
         ok = shapes == np.min(shapes)
     feasible = ok & (slacks >= 0)
@@ -115,7 +137,4 @@ def lambda_line_search(generate, p0, constraints, outside, bound, grid):
     else:
         cand = np.flatnonzero(ok)
         k = int(cand[np.argmax(slacks[cand])])
-    return LineSearchResult(negative_weight=float(grid[k]), feasible=bool(feasible[k]),
-                            min_slack=float(slacks[k]), shape_to_p0=float(shapes[k]),
-                            n_shape_ok=int(np.sum(ok)), grid=grid, slacks=slacks,
-                            shapes=shapes)
+    return k, ok, feasible

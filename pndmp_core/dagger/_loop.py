@@ -84,7 +84,7 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
            n_points=None, negative=None, progress=None, push=1.2, integral_gain=0.6,
            window=30, ramp=60, shape_bound_fraction=0.5, lambda_grid=None,
            search_range="grid", target_domain="force", direction="fixed", need_factor=1.2,
-           guard=True, shape_window=None):
+           guard=True, shape_window=None, shape_relax=2):
     """Run the DAgger loop of spec section 7 on a fitted PNDMP model.
 
     Every iteration: generate a trajectory for (``start``, ``goal``), execute it, record
@@ -166,6 +166,10 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
         Guard: half-width (samples) around the failure regions excluded from the shape
         bound. None: ``ramp`` in the force domain (the bump's own support), ``window`` in
         the position domain.
+    shape_relax : int, default=2
+        Guard: when the line search would fall back to lambda = 0 with a constraint unmet,
+        the shape bound is doubled at most this many times (0: a fixed bound; see
+        :func:`~pndmp_core.dagger.lambda_line_search`).
 
     Returns
     -------
@@ -179,6 +183,7 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
     check_option(negative, "negative", ("target", "informative", "executed"))
     check_option(search_range, "search_range", ("grid", "trained"))
     check_scalar(shape_bound_fraction, "shape_bound_fraction", low=0.0, low_closed=False)
+    check_scalar(shape_relax, "shape_relax", kind=numbers.Integral, low=0)
     check_scalar(need_factor, "need_factor", low=0.0, low_closed=False)
     if shape_bound is not None and positives_for_shape is None:
         raise ValueError("positives_for_shape must be given when shape_bound is set, got None.")
@@ -259,7 +264,8 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
                     cand = grid[grid <= top + 1e-12]
                     search = lambda_line_search(
                         lambda lam: np.asarray(_generate(lam).position, float)[:end],
-                        state.p0, constraints, ~state.windows(shape_window), bound, cand)
+                        state.p0, constraints, ~state.windows(shape_window), bound, cand,
+                        relax=shape_relax)
                     query = search.negative_weight
             elif not target or not outcome.contacts:
                 if target:

@@ -9,6 +9,8 @@ wall and CPU time per iteration and per refit (refit = partial_fit + line search
 
     python -m pndmp_experiments.research.dagger_target obstacle2d [--dagger "{...}"]
     python -m pndmp_experiments.research.dagger_target obstacle3d --seeds 0,1,2,3,4
+    python -m pndmp_experiments.research.dagger_target graded --seeds 0,1,2 --sides inside \
+        --fractions 1.0,1.5 [--dagger "{'shape_bound_fraction': 1.0}"]
 """
 import argparse
 import ast
@@ -106,11 +108,34 @@ def obstacle3d(seeds, dagger_kwargs, model_kwargs):
               f"{1e3 * r['baseline_lambda0']['iterations'][0]['min_clearance']:.1f} mm")
 
 
+def graded(seeds, dagger_kwargs, model_kwargs, sides, fractions):
+    """The benchmark's graded 2-D cases (:mod:`pndmp_experiments.obstacle_suite`), target loop.
+
+    The same cases, model and executor as ``pndmp experiment obstacles``' "PNDMP target"
+    method; ``dagger_kwargs`` / ``model_kwargs`` change the loop or the model (variants).
+    """
+    from pndmp_experiments.obstacle_suite import graded_cases
+    from pndmp_experiments.obstacles import TARGET_MODEL_SETTINGS
+    print(f"graded2d, sides {','.join(sides)}, fractions {fractions}\n{HEADER}")
+    for case in graded_cases(seeds, fractions=fractions, sides=sides):
+        spread = demos_spread(case.positives, 200)
+        model = case.make_model(case.negative_weight, **dict(TARGET_MODEL_SETTINGS,
+                                                             **model_kwargs))
+        t0 = time.process_time()
+        res = dagger(model, case.start, case.goal, case.make_executor(), max_iter=8,
+                     positives_for_shape=case.positives, negative="target", **dagger_kwargs)
+        print(_row(f"{case.meta['side'][:3]} {case.name}"[:22], res, spread,
+                   time.process_time() - t0, None), flush=True)
+
+
 def build_parser():
     """The command line of this script (importable, so that the docs test can check it)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("scenario", choices=["obstacle2d", "one-sided", "obstacle3d"])
+    ap.add_argument("scenario", choices=["obstacle2d", "one-sided", "obstacle3d", "graded"])
     ap.add_argument("--seeds", default="0,1,2,3,4")
+    ap.add_argument("--sides", default="inside,outside", help="graded: sides")
+    ap.add_argument("--fractions", default="0.05,0.25,0.5,1.0,1.5",
+                    help="graded: depths as fractions of the spread")
     ap.add_argument("--dagger", default="{}", help="extra dagger keyword arguments (literal)")
     ap.add_argument("--model", default="{}", help="extra PNDMP settings (literal)")
     return ap
@@ -124,6 +149,9 @@ def main(argv=None):
         obstacle2d(dk, mk)
     elif args.scenario == "one-sided":
         one_sided(dk, mk)
+    elif args.scenario == "graded":
+        graded([int(s) for s in args.seeds.split(",")], dk, mk, args.sides.split(","),
+               tuple(float(f) for f in args.fractions.split(",")))
     else:
         obstacle3d([int(s) for s in args.seeds.split(",")], dk, mk)
 

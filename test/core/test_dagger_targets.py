@@ -1,5 +1,6 @@
 """Tests of the target loop of pndmp_core.dagger: regions, integral update, projection,
 force-domain negatives, the lambda line search, and the loop on 2-D circle cases."""
+import functools
 import re
 import warnings
 
@@ -216,6 +217,32 @@ def test_line_search_picks_the_smallest_feasible_shape_ok_lambda():
     assert not res.feasible and res.negative_weight == pytest.approx(0.3)
     np.testing.assert_allclose(res.min_slack, 1.01 * 0.3 - 0.5)
     assert res.n_shape_ok == int(np.sum(grid <= 0.3 + 1e-12))
+
+
+def test_line_search_relaxes_the_bound_only_instead_of_falling_back_to_lambda_zero():
+    p0 = _line()
+    bump = np.zeros_like(p0)
+    bump[80:121, 1] = 1.0
+    bump[:, 1] += 0.01             # shape cost outside the window: 0.01 lam
+    c = Constraints(2)
+    c.add(p0, [100], [[0.0, 1.0]], [0.5])
+    outside = np.ones(N, bool)
+    outside[70:131] = False
+    grid = default_lambda_grid()
+    search = functools.partial(lambda_line_search, lambda lam: p0 + lam * bump, p0, c,
+                               outside, grid=grid)
+    # only lambda = 0 meets a bound of 0.00005: a fixed bound falls back to it
+    fixed = search(0.00005, relax=0)
+    assert fixed.negative_weight == 0.0 and not fixed.feasible and fixed.bound == 0.00005
+    # doubled once (0.0001), lambda 0.01 is shape-ok and the best slack: chosen, no more
+    # doubling (it is not lambda = 0), though still infeasible
+    relaxed = search(0.00005)
+    assert relaxed.bound == pytest.approx(0.0001)
+    assert relaxed.negative_weight == pytest.approx(0.01) and not relaxed.feasible
+    assert search(0.00005, relax=5).bound == pytest.approx(0.0001)
+    # a choice above lambda = 0 is never relaxed (the fixed result of the test above)
+    kept = search(0.0031)
+    assert kept.negative_weight == pytest.approx(0.3) and kept.bound == 0.0031
 
 
 def test_default_lambda_grid_is_the_specs():
