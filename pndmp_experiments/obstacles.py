@@ -279,18 +279,34 @@ def _read_partial(path):
 def merge_partial(out_dir, partial_files, *, seed=0, max_iter=8, plot=True, note=""):
     """Build ``obstacles.json`` (table, detail, figures) from the partial files of runs.
 
-    For runs split over ``--scenarios`` or stopped before the end: every completed case of
-    every file is kept (a case appears in one file only); ``cases_done`` counts them per
-    scenario against the full benchmark's.
+    For runs split over ``--scenarios`` or ``--methods``, or stopped before the end: every
+    completed (case, method) of every file is kept, a later file's record replacing an
+    earlier one's for the same case and method (e.g. one method re-run after a change that
+    concerns it only); shape / oracle is recomputed from the oracle's record of the same case.
+    ``cases_done`` counts the cases per scenario against the full benchmark's.
     """
     started = time.perf_counter()
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    records, drawings = [], []
+    by_key, by_case = {}, {}
     for f in partial_files:
         r, d = _read_partial(f)
-        records += r
-        drawings += d
+        for rec in r:
+            by_key[(rec["scenario"], rec["case"], rec["method"])] = rec
+        for drawing in d:
+            key = (drawing["scenario"], drawing["name"])
+            if key in by_case:
+                by_case[key]["paths"].update(drawing["paths"])
+            else:
+                by_case[key] = drawing
+    records = list(by_key.values())
+    drawings = list(by_case.values())
+    for rec in records:
+        oracle = by_key.get((rec["scenario"], rec["case"], ORACLE))
+        oracle_shape = None if oracle is None else oracle.get("shape")
+        rec["shape_ratio_to_oracle"] = (rec["shape"] / oracle_shape
+                                        if oracle_shape and rec.get("shape") is not None
+                                        else None)
     scenarios = [s for s in SCENARIOS if any(r["scenario"] == s for r in records)]
     methods = [m for m in METHODS if any(r["method"] == m for r in records)]
     done = {s: len({r["case"] for r in records if r["scenario"] == s}) for s in scenarios}

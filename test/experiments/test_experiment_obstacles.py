@@ -10,7 +10,8 @@ from pndmp_experiments.obstacle_suite import (GRADED_FRACTIONS, build_cases, gra
                                               shape_outside_span)
 from pndmp_experiments._common import shape_of
 from pndmp_experiments.obstacle2d import GOAL, START
-from pndmp_experiments.obstacles import METHODS, ORACLE, available_methods, run_obstacles
+from pndmp_experiments.obstacles import (METHODS, ORACLE, available_methods, merge_partial,
+                                         run_obstacles)
 
 pytest.importorskip("movement_primitives", reason="the oracle needs the 'bench' extra")
 
@@ -206,3 +207,30 @@ def test_target_settings_are_the_obstacle_demos():
     from pndmp_sim_bridge.demos.obstacle import MODEL_SETTINGS
 
     assert TARGET_MODEL_SETTINGS == MODEL_SETTINGS
+
+
+def _partial_line(case, method_shapes, cleared=True):
+    records = [dict(scenario="obstacle2d", case=case, method=m, unit="", cleared=cleared,
+                    status="success", n_iter=2, final_clearance=0.1, shape=shape,
+                    wall_time_per_iteration_s=1.0, shape_ratio_to_oracle=None, meta={},
+                    iterations=[])
+               for m, shape in method_shapes.items()]
+    drawing = dict(scenario="obstacle2d", name=case, unit="", meta={}, shape=None,
+                   positives=[[[0.0, 0.0], [1.0, 0.0]]],
+                   paths={m: [[0.0, 0.0], [1.0, s]] for m, s in method_shapes.items()})
+    return json.dumps(dict(records=records, drawing=drawing)) + "\n"
+
+
+def test_merge_partial_lets_a_later_run_replace_one_method(tmp_path):
+    first, second = tmp_path / "a.jsonl", tmp_path / "b.jsonl"
+    first.write_text(_partial_line("c1", {"PNDMP target": 0.4, ORACLE: 0.5}, cleared=False)
+                     + _partial_line("c2", {"PNDMP target": 0.3, ORACLE: 0.6}))
+    second.write_text(_partial_line("c1", {"PNDMP target": 0.25}))      # target re-run
+    result = merge_partial(tmp_path / "out", [first, second], plot=False)
+    recs = {(r["case"], r["method"]): r for r in result["records"]}
+    assert len(recs) == 4
+    assert recs[("c1", "PNDMP target")]["cleared"] is True                 # the later one
+    assert recs[("c1", "PNDMP target")]["shape_ratio_to_oracle"] == pytest.approx(0.5)
+    assert recs[("c2", "PNDMP target")]["shape_ratio_to_oracle"] == pytest.approx(0.5)
+    target = [row for row in result["table"]["rows"] if row[1] == "PNDMP target"]
+    assert target[0][2] == "2/2"
