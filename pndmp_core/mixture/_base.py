@@ -56,16 +56,27 @@ def _normalise(weighted):
     A row that is all ``-inf`` (zero density under every component) gets ``log p = -inf``
     and uniform responsibilities ``-log K`` instead of NaN.
     """
+    log_prob_norm, empty = _log_prob_norm(weighted)
+    return log_prob_norm, _log_resp(weighted, log_prob_norm, empty)
+
+
+def _log_prob_norm(weighted):
+    """Row-wise log-sum-exp ``log p(x_i)`` (n,) and the mask of all ``-inf`` rows (n,)."""
     # (weighted is the (n, K) view of a (K, n) array: these reductions are contiguous)
     top = weighted.max(axis=1)
     empty = np.isneginf(top)
     shift = np.where(empty, 0.0, top)
     with np.errstate(under="ignore", divide="ignore"):
         log_prob_norm = shift + np.log(np.exp(weighted - shift[:, None]).sum(axis=1))
+    return log_prob_norm, empty
+
+
+def _log_resp(weighted, log_prob_norm, empty):
+    """Log responsibilities (n, K) from :func:`_log_prob_norm`'s results (see _normalise)."""
     log_resp = weighted - np.where(empty, 0.0, log_prob_norm)[:, None]
     if np.any(empty):
         log_resp[empty] = -np.log(weighted.shape[1])
-    return log_prob_norm, log_resp
+    return log_resp
 
 
 def _e_step(X, weights, means, prec_chol):
@@ -89,14 +100,30 @@ def _e_step(X, weights, means, prec_chol):
 
 
 class _State:
-    """Parameters with their Cholesky factors, E-step results and objective."""
+    """Parameters with their Cholesky factors, E-step results and objective.
 
-    __slots__ = ("weights", "means", "covariances", "prec_chol", "lpn_u", "log_resp_u",
-                 "weighted_u", "lpn_v", "log_resp_v", "weighted_v", "objective")
+    The log responsibilities are computed on first use: the line search evaluates many
+    candidates for their objective alone, and only the accepted one feeds an M-step.
+    """
+
+    __slots__ = ("weights", "means", "covariances", "prec_chol", "lpn_u", "weighted_u",
+                 "empty_u", "resp_u", "lpn_v", "weighted_v", "empty_v", "resp_v", "objective")
 
     @property
     def params(self):
         return self.weights, self.means, self.covariances
+
+    @property
+    def log_resp_u(self):
+        if self.resp_u is None:
+            self.resp_u = _log_resp(self.weighted_u, self.lpn_u, self.empty_u)
+        return self.resp_u
+
+    @property
+    def log_resp_v(self):
+        if self.resp_v is None and self.weighted_v is not None:
+            self.resp_v = _log_resp(self.weighted_v, self.lpn_v, self.empty_v)
+        return self.resp_v
 
 
 def _evaluate(U, V, params, negative_weight):
@@ -105,14 +132,15 @@ def _evaluate(U, V, params, negative_weight):
     s.weights, s.means, s.covariances = params
     s.prec_chol = precision_cholesky(s.covariances)
     s.weighted_u = _weighted_log_prob(U, s.weights, s.means, s.prec_chol)
-    s.lpn_u, s.log_resp_u = _normalise(s.weighted_u)
+    s.lpn_u, s.empty_u = _log_prob_norm(s.weighted_u)
+    s.resp_u = s.resp_v = None
     s.objective = float(np.mean(s.lpn_u))
     if V.shape[0] and negative_weight > 0:
         s.weighted_v = _weighted_log_prob(V, s.weights, s.means, s.prec_chol)
-        s.lpn_v, s.log_resp_v = _normalise(s.weighted_v)
+        s.lpn_v, s.empty_v = _log_prob_norm(s.weighted_v)
         s.objective -= negative_weight * float(np.mean(s.lpn_v))
     else:
-        s.lpn_v = s.log_resp_v = s.weighted_v = None
+        s.lpn_v = s.weighted_v = s.empty_v = None
     return s
 
 
