@@ -4,10 +4,11 @@
 - ``graded2d-inside`` / ``graded2d-outside``: one-sided positives (every arc bulges to +y,
   ``y = h sin(pi u)``, ``h = 2 + 0.3 N(0, 1)``, 8 per demonstration seed) and a circle of
   radius ``max(1, depth + 0.5)`` (:func:`graded_radius`) at x = 5 that penetrates the
-  lambda = 0 plan by ``f * spread`` (clearance deficit including the margin 0.1), ``spread`` the range of the positives' peak heights, ``f`` in
-  :data:`GRADED_FRACTIONS` (a graze to beyond the spread). *inside*: the circle stands under
-  the plan, between the arcs and the straight line (the plan must move outward, beyond the
-  demonstrations); *outside*: above the plan (it must move inward).
+  lambda = 0 plan by ``f * spread`` (clearance deficit including the margin 0.1), ``spread``
+  the range of the positives' peak heights, ``f`` in :data:`GRADED_FRACTIONS` (a graze to
+  beyond the spread). *inside*: the circle stands under the plan, between the arcs and the
+  straight line (the plan must move outward, beyond the demonstrations); *outside*: above the
+  plan (it must move inward).
 - ``panda-reach``: the 3-D reach of ``pndmp demo obstacle``
   (:mod:`pndmp_sim_bridge.demos.obstacle`: its demonstrations, model settings, box and
   executor), planned in its task frame; lengths in m.

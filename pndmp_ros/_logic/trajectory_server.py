@@ -247,7 +247,7 @@ class TrajectoryServerCore:
         return self.factory.make("nav_msgs/srv/GetPlan_Response", plan=path)
 
     def on_planned_path_matched(self):
-        """A subscriber joined ``planned_path``: publish the newest plan served (if any)."""
+        """Publish the newest plan served (if any): a subscriber joined ``planned_path``."""
         if self._planned is not None:
             self._planned.republish()
 
