@@ -84,7 +84,7 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
            n_points=None, negative=None, progress=None, push=1.2, integral_gain=0.6,
            window=30, ramp=60, shape_bound_fraction=0.5, lambda_grid=None,
            search_range="grid", target_domain="force", direction="fixed", need_factor=1.2,
-           guard=True, shape_window=None, shape_relax=2):
+           guard=True, shape_window=None, shape_relax=2, deficit_floor=0.1):
     """Run the DAgger loop of spec section 7 on a fitted PNDMP model.
 
     Every iteration: generate a trajectory for (``start``, ``goal``), execute it, record
@@ -166,6 +166,11 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
         Guard: half-width (samples) around the failure regions excluded from the shape
         bound. None: ``ramp`` in the force domain (the bump's own support), ``window`` in
         the position domain.
+    deficit_floor : float, default=0.1
+        Target loop: the least clearance deficit a failure is taken to have, as a fraction of
+        the positives' spread; the integral update and the constraints' needs use at least
+        this. 0: the measured deficit, which shrinks with every failure as a plan creeps up
+        to contact, so that a graze can end 1e-6 short of clear after 8 iterations.
     shape_relax : int, default=2
         Guard: when the line search would fall back to lambda = 0 with a constraint unmet,
         the shape bound is doubled at most this many times (0: a fixed bound; see
@@ -185,6 +190,7 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
     check_scalar(shape_bound_fraction, "shape_bound_fraction", low=0.0, low_closed=False)
     check_scalar(shape_relax, "shape_relax", kind=numbers.Integral, low=0)
     check_scalar(need_factor, "need_factor", low=0.0, low_closed=False)
+    check_scalar(deficit_floor, "deficit_floor", low=0.0)
     if shape_bound is not None and positives_for_shape is None:
         raise ValueError("positives_for_shape must be given when shape_bound is set, got None.")
     positives = list(positives_for_shape) if positives_for_shape is not None else []
@@ -240,6 +246,7 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
             constraints = Constraints(p0.shape[1])
             spread = demos_spread(positives if positives else model.positive_paths_, end)
             bound = shape_bound_fraction * spread
+            least_deficit = deficit_floor * spread
         outcome = executor.execute(traj)
         rmse = shape_rmse(plan[:end], positives) if positives else float("nan")
         shape_ok = shape_bound is None or rmse <= shape_bound
@@ -254,7 +261,8 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
         if not done:
             t_refit, c_refit = time.perf_counter(), time.process_time()
             if target and outcome.contacts:
-                neg = _target_failure(state, constraints, plan[:end], outcome, need_factor)
+                neg = _target_failure(state, constraints, plan[:end], outcome, need_factor,
+                                      least_deficit)
                 negatives.append({"times": np.asarray(traj.t, dtype=float)[:end].copy(),
                                   "positions": neg, "start": start, "goal": goal})
                 model.partial_fit(negatives=[negatives[-1]], replace_negatives=True)
@@ -316,7 +324,7 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
                         iterations=records, model=model, negatives=negatives, targets=state)
 
 
-def _target_failure(state, constraints, plan, outcome, need_factor):
+def _target_failure(state, constraints, plan, outcome, need_factor, least_deficit=0.0):
     """Update the target state and the constraints with a failure; return the negative."""
     n = len(plan)
     contacts = [c for c in outcome.contacts if 0 <= int(c.index) < n]
@@ -331,6 +339,7 @@ def _target_failure(state, constraints, plan, outcome, need_factor):
         measured = margin - float(outcome.min_clearance)
         if measured > 0:
             deficit = measured
+    deficit = max(deficit, least_deficit)
     state.add_failure(plan, contacts, deficit=deficit)
     scale = deficit / depth.max() if depth.max() > 0 else 1.0
     index = np.array([int(c.index) for c in contacts])
