@@ -1,6 +1,7 @@
 """Tests of the obstacles benchmark (``pndmp experiment obstacles``) at its smallest sizes."""
 import json
 import sys
+import warnings
 
 import numpy as np
 import pytest
@@ -234,3 +235,25 @@ def test_merge_partial_lets_a_later_run_replace_one_method(tmp_path):
     assert recs[("c2", "PNDMP target")]["shape_ratio_to_oracle"] == pytest.approx(0.5)
     target = [row for row in result["table"]["rows"] if row[1] == "PNDMP target"]
     assert target[0][2] == "2/2"
+
+
+def test_the_deficit_floor_takes_a_graze_past_contact():
+    """graded outside, seed 0, 0.05 spread: without the floor the loop creeps up to contact
+    (each failure asks for its own shrinking deficit) and ends just short of clear."""
+    from pndmp_core.dagger import dagger
+    from pndmp_experiments.obstacles import TARGET_MODEL_SETTINGS
+
+    case = list(build_cases("graded2d-outside", 0, quick=True))[0]
+    assert case.meta["depth_fraction"] == GRADED_FRACTIONS[0]
+    runs = {}
+    for floor in (0.0, 0.1):
+        model = case.make_model(case.negative_weight, **TARGET_MODEL_SETTINGS)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            runs[floor] = dagger(model, case.start, case.goal, case.make_executor(),
+                                 max_iter=8, positives_for_shape=case.positives,
+                                 negative="target", deficit_floor=floor)
+    creeping = [it.min_clearance for it in runs[0.0].iterations]
+    assert not runs[0.0].success and -1e-3 < creeping[-1] < 0
+    assert all(b > a for a, b in zip(creeping, creeping[1:]))         # monotone, from inside
+    assert runs[0.1].success and runs[0.1].n_iter <= 5
