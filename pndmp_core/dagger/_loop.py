@@ -84,7 +84,7 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
            n_points=None, negative=None, progress=None, push=1.2, integral_gain=0.6,
            window=30, ramp=60, shape_bound_fraction=0.5, lambda_grid=None,
            search_range="grid", target_domain="force", direction="fixed", need_factor=1.2,
-           guard=True, shape_window=None, shape_relax=2, deficit_floor=0.1):
+           guard=True, shape_window=None, shape_relax=2, deficit_floor=0.05):
     """Run the DAgger loop of spec section 7 on a fitted PNDMP model.
 
     Every iteration: generate a trajectory for (``start``, ``goal``), execute it, record
@@ -166,7 +166,7 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
         Guard: half-width (samples) around the failure regions excluded from the shape
         bound. None: ``ramp`` in the force domain (the bump's own support), ``window`` in
         the position domain.
-    deficit_floor : float, default=0.1
+    deficit_floor : float, default=0.05
         Target loop: the least clearance deficit a failure is taken to have, as a fraction of
         the positives' spread; the integral update and the constraints' needs use at least
         this. 0: the measured deficit, which shrinks with every failure as a plan creeps up

@@ -246,7 +246,7 @@ def test_the_deficit_floor_takes_a_graze_past_contact():
     case = list(build_cases("graded2d-outside", 0, quick=True))[0]
     assert case.meta["depth_fraction"] == GRADED_FRACTIONS[0]
     runs = {}
-    for floor in (0.0, 0.1):
+    for floor in (0.0, 0.05):
         model = case.make_model(case.negative_weight, **TARGET_MODEL_SETTINGS)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -256,4 +256,4 @@ def test_the_deficit_floor_takes_a_graze_past_contact():
     creeping = [it.min_clearance for it in runs[0.0].iterations]
     assert not runs[0.0].success and -1e-3 < creeping[-1] < 0
     assert all(b > a for a, b in zip(creeping, creeping[1:]))         # monotone, from inside
-    assert runs[0.1].success and runs[0.1].n_iter <= 5
+    assert runs[0.05].success and runs[0.05].n_iter <= 5
