@@ -142,22 +142,11 @@ def negative_of(demo, *, push=0.5, window=30, duration=None):
     """
     if demo.source != "rollout":
         return demo.as_training_demo()
-    executed = demo.points
-    use_plan = (demo.plan is not None and demo.plan_times is not None
-                and len(demo.plan) > len(executed))
-    planned = demo.plan if use_plan else executed
-    times = demo.plan_times if use_plan else demo.times
-    reference = demo.plan if demo.plan is not None else executed
-    start, goal = reference[0].copy(), reference[-1].copy()     # the planned ones
-    if not demo.contacts:
+    executed, planned, use_plan, times, start, goal, contacts = _rollout_geometry(demo)
+    if not contacts:
         negative = planned.copy()
         negative[: len(executed)] = executed
     else:
-        contacts = [Contact(index=int(c["index"]) if 0 <= c["index"] < len(executed)
-                            else nearest_index(executed, c["point"]),
-                            point=np.asarray(c["point"], float),
-                            normal=np.asarray(c["normal"], float), depth=float(c["depth"]))
-                    for c in demo.contacts]
         negative = informative_negative(planned, contacts, push=push, window=window,
                                         executed=executed if use_plan else None)
     if times is not None:
@@ -168,8 +157,13 @@ def negative_of(demo, *, push=0.5, window=30, duration=None):
     return out
 
 
-def _rollout_parts(demo, duration):
-    """Return (times, planned, executed, start, goal, contacts) of a rollout, cut at x = 1."""
+def _rollout_geometry(demo):
+    """A stored rollout's parts: (executed, planned, use_plan, times, start, goal, contacts).
+
+    ``planned`` is the plan when it is longer than the executed path (the rollout was cut
+    short), else the executed path; ``times`` go with it; start and goal are the planned
+    ones; each contact's index is its own, or the executed sample nearest to its point.
+    """
     executed = demo.points
     use_plan = (demo.plan is not None and demo.plan_times is not None
                 and len(demo.plan) > len(executed))
@@ -177,13 +171,22 @@ def _rollout_parts(demo, duration):
     times = demo.plan_times if use_plan else demo.times
     reference = demo.plan if demo.plan is not None else executed
     start, goal = reference[0].copy(), reference[-1].copy()
-    base = planned.copy()
-    base[: len(executed)] = executed
     contacts = [Contact(index=int(c["index"]) if 0 <= c["index"] < len(executed)
                         else nearest_index(executed, c["point"]),
                         point=np.asarray(c["point"], float),
                         normal=np.asarray(c["normal"], float), depth=float(c["depth"]))
                 for c in demo.contacts]
+    return executed, planned, use_plan, times, start, goal, contacts
+
+
+def _rollout_parts(demo, duration):
+    """Return (times, base, start, goal, contacts) of a rollout, cut at x = 1.
+
+    ``base`` is the executed path extended by its plan.
+    """
+    executed, planned, _, times, start, goal, contacts = _rollout_geometry(demo)
+    base = planned.copy()
+    base[: len(executed)] = executed
     times, base = cut_settling_tail(times, base, duration)
     contacts = [c for c in contacts if c.index < len(base)]
     return times, base, start, goal, contacts
