@@ -115,6 +115,17 @@ def summary(values):
                 min=float(v.min()), max=float(v.max()), n=int(v.size))
 
 
+def start_run(out_dir):
+    """Start an experiment: ``(started, out_dir)``, the clock (perf_counter s) and the folder.
+
+    The folder (a Path) is created if missing; ``started`` goes to :func:`write_result`.
+    """
+    started = time.perf_counter()
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    return started, out_dir
+
+
 def write_result(out_dir, name, result, started):
     """Add ``name`` and ``elapsed_s`` to ``result``, write ``<name>.json``; return it."""
     result = dict(result)

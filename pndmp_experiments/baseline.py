@@ -22,15 +22,14 @@ from __future__ import annotations
 import logging
 import time
 import warnings
-from pathlib import Path
 
 import numpy as np
 
 from pndmp_core.dagger import dagger
 
 from .executors import CircleObstacleExecutor
-from ._common import (EXPERIMENT_MODEL, Progress, jerk_cost, model_seed, pyplot, rmse,
-                      save_figure, shape_of, summary, write_result)
+from ._common import (EXPERIMENT_MODEL, jerk_cost, model_seed, Progress, pyplot, rmse, save_figure,
+                      shape_of, start_run, summary, write_result)
 from .letters import LETTERS, letter_task, trajectory_distances
 from .obstacle2d import CASES, GOAL, START, VARIANTS, fit_pndmp, obstacle_task
 
@@ -93,9 +92,7 @@ def run_baseline(out_dir, seed=0, repeats=None, *, letters=LETTERS, cases=CASES,
     """
     from pndmp_core.pndmp import PNDMP
 
-    started = time.perf_counter()
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    started, out_dir = start_run(out_dir)
     records = []
     drawings = {}
     positives = obstacle_task(seed, 8, n_points)

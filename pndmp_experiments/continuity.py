@@ -18,14 +18,13 @@ but not shape-preserving; without scaling the shape keeps its side).
 from __future__ import annotations
 
 import logging
-import time
 import warnings
-from pathlib import Path
 
 import numpy as np
 
 from pndmp_core.datasets import load_lasa
-from ._common import Progress, model_seed, pyplot, rmse, save_figure, shape_of, write_result
+from ._common import (model_seed, Progress, pyplot, rmse, save_figure, shape_of, start_run,
+                      write_result)
 from .reversibility import SETTINGS
 
 __all__ = ["run_continuity"]
@@ -56,9 +55,7 @@ def run_continuity(out_dir, seed=0, repeats=None, *, shape="Sshape", n_targets=4
     """
     from pndmp_core.pndmp import PNDMP
 
-    started = time.perf_counter()
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    started, out_dir = start_run(out_dir)
     demos = load_lasa(shape, step=5)
     start = np.mean([p[0] for _, p in demos], axis=0)
     goal0 = np.mean([p[-1] for _, p in demos], axis=0)

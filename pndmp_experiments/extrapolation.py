@@ -21,11 +21,10 @@ from __future__ import annotations
 import logging
 import time
 import warnings
-from pathlib import Path
 
 import numpy as np
 
-from ._common import (Progress, model_seed, pyplot, save_figure, shape_of, summary,
+from ._common import (model_seed, Progress, pyplot, save_figure, shape_of, start_run, summary,
                       write_result)
 from .letters import letter_task, trajectory_distances
 
@@ -64,9 +63,7 @@ def run_extrapolation(out_dir, seed=0, repeats=None, *, letter="B", negative_wei
     """
     from pndmp_core.pndmp import PNDMP
 
-    started = time.perf_counter()
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    started, out_dir = start_run(out_dir)
     task = letter_task(letter, seed=seed, data_dir=data_dir)
     kwargs = dict(max_negative_weight=max_negative_weight)
     kwargs.update(model_kwargs or {})

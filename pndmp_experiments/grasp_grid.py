@@ -20,16 +20,14 @@ from __future__ import annotations
 
 import logging
 import sys
-import time
 import warnings
-from pathlib import Path
 
 import numpy as np
 
 from pndmp_sim_bridge.demos.grasp import fit_grasp_models
 from pndmp_sim_bridge.demos.grasp_pair import OUTCOMES, run_grasp_pair
 
-from ._common import Progress, parallel_map, pyplot, save_figure, summary, write_result
+from ._common import parallel_map, Progress, pyplot, save_figure, start_run, summary, write_result
 
 __all__ = ["ALL_PAIRS", "parse_pairs", "run_grasp_grid"]
 
@@ -159,9 +157,7 @@ def run_grasp_grid(out_dir, seed=0, repeats=None, *, pairs=None, max_iter=6, phy
         ``rates``, ``summary``, ``matrix`` (9 x 9 outcome per (from, to), None where not
         run), ``table``, ``figures``.
     """
-    started = time.perf_counter()
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    started, out_dir = start_run(out_dir)
     pairs = list(ALL_PAIRS) if pairs is None else _check_pairs(pairs)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

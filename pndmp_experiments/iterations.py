@@ -18,12 +18,11 @@ from __future__ import annotations
 import logging
 import time
 import warnings
-from pathlib import Path
 
 import numpy as np
 
-from ._common import (EXPERIMENT_MODEL, Progress, chunks, model_seed, parallel_map, summary,
-                      write_result)
+from ._common import (chunks, EXPERIMENT_MODEL, model_seed, parallel_map, Progress, start_run,
+                      summary, write_result)
 from .letters import LETTERS, letter_task
 
 __all__ = ["run_iterations"]
@@ -109,9 +108,7 @@ def run_iterations(out_dir, seed=0, repeats=50, *, letters=LETTERS, negative_wei
     -------
     dict
     """
-    started = time.perf_counter()
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    started, out_dir = start_run(out_dir)
     kw = {"init": "pnkmeans", "tol": tol, "max_iter": max_iter, **(mixture_kwargs or {})}
     per_letter, rows = {}, []
     totals = {k: [] for k in ("em", "pnem", "km", "pnkm")}

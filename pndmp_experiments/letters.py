@@ -40,14 +40,12 @@ from __future__ import annotations
 import logging
 import time
 import warnings
-from pathlib import Path
 
 import numpy as np
 
 from pndmp_core.datasets import load_letters, make_letter_negatives
-from ._common import (EXPERIMENT_MODEL, Progress, chunks, model_seed, paired_tests,
-                      parallel_map, pyplot, rmse, save_figure, shape_of, summary,
-                      write_result)
+from ._common import (chunks, EXPERIMENT_MODEL, model_seed, paired_tests, parallel_map, Progress,
+                      pyplot, rmse, save_figure, shape_of, start_run, summary, write_result)
 
 __all__ = ["LETTERS", "letter_task", "nearest_other_rmse", "run_letters", "self_crossings",
            "trajectory_distances"]
@@ -230,9 +228,7 @@ def run_letters(out_dir, seed=0, repeats=100, *, letters=LETTERS, n_positives=10
     """
     if vary not in ("negatives", "init"):
         raise ValueError(f"vary must be one of ['negatives', 'init'], got {vary!r}.")
-    started = time.perf_counter()
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    started, out_dir = start_run(out_dir)
     task_kwargs = dict(n_positives=n_positives, n_negatives=n_negatives, data_dir=data_dir)
     jobs = [(letter, a, b, seed, task_kwargs, negative_weight, n_components, n_points,
              model_kwargs, vary)

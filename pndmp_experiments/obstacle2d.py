@@ -31,17 +31,15 @@ per iteration: success, first contact, minimum clearance, shape RMSE, wall time.
 from __future__ import annotations
 
 import logging
-import time
 import warnings
-from pathlib import Path
 
 import numpy as np
 
 from pndmp_core.dagger import dagger
 
 from .executors import CircleObstacleExecutor
-from ._common import (EXPERIMENT_MODEL, Progress, model_seed, pyplot, save_figure, shape_of,
-                      summary, write_result)
+from ._common import (EXPERIMENT_MODEL, model_seed, Progress, pyplot, save_figure, shape_of,
+                      start_run, summary, write_result)
 
 __all__ = ["CASES", "VARIANTS", "obstacle_task", "run_obstacle2d"]
 
@@ -180,9 +178,7 @@ def run_obstacle2d(out_dir, seed=0, repeats=None, *, n_positives=8, cases=CASES,
     -------
     dict
     """
-    started = time.perf_counter()
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    started, out_dir = start_run(out_dir)
     positives = obstacle_task(seed, n_positives, n_points)
     per_variant, rows, finals = {}, [], {}
     n_grid = len(sensitivity[0]) * len(sensitivity[1]) if sensitivity else 0

@@ -43,7 +43,7 @@ from pndmp_core.dagger import dagger
 from pndmp_core.model_io import to_jsonable
 from pndmp_sim_bridge.demos.obstacle import MODEL_SETTINGS as OBSTACLE_DEMO_SETTINGS
 
-from ._common import (Progress, parallel_map, pyplot, save_figure, shape_of, summary,
+from ._common import (parallel_map, Progress, pyplot, save_figure, shape_of, start_run, summary,
                       write_result)
 from .obstacle_suite import (GRADED_FRACTIONS, PILLAR_DEPTHS, SCENARIOS, build_case,
                              case_specs, shape_outside_span)
@@ -285,9 +285,7 @@ def merge_partial(out_dir, partial_files, *, seed=0, max_iter=8, plot=True, note
     concerns it only); shape / oracle is recomputed from the oracle's record of the same case.
     ``cases_done`` counts the cases per scenario against the full benchmark's.
     """
-    started = time.perf_counter()
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    started, out_dir = start_run(out_dir)
     by_key, by_case = {}, {}
     for f in partial_files:
         r, d = _read_partial(f)
@@ -354,9 +352,7 @@ def run_obstacles(out_dir, seed=0, repeats=None, *, quick=False, scenarios=SCENA
     -------
     dict
     """
-    started = time.perf_counter()
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    started, out_dir = start_run(out_dir)
     for s in scenarios:
         if s not in SCENARIOS:
             raise ValueError(f"scenarios must be among {', '.join(SCENARIOS)}, got {s!r}.")

@@ -9,11 +9,10 @@ from __future__ import annotations
 import importlib
 import logging
 import re
-import time
 from pathlib import Path
 
 from . import EXPERIMENTS, get_experiment, module_name
-from ._common import write_result
+from ._common import start_run, write_result
 
 __all__ = ["format_table", "format_value", "run_all", "write_report"]
 
@@ -131,9 +130,7 @@ def run_all(out_dir, seed=0, repeats=None, *, data_dir=None, plot=True, progress
     dict
         ``{"experiments": {name: result}, "report": path}`` (also written as ``all.json``).
     """
-    started = time.perf_counter()
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    started, out_dir = start_run(out_dir)
     options = options or {}
     results = {}
     for name in EXPERIMENTS:

@@ -22,14 +22,13 @@ the slowly converging LASA ends; 16 components keep that floor near 3 % (8 give 
 from __future__ import annotations
 
 import logging
-import time
 import warnings
-from pathlib import Path
 
 import numpy as np
 
 from pndmp_core.datasets import load_lasa
-from ._common import Progress, model_seed, pyplot, rmse, save_figure, shape_of, write_result
+from ._common import (model_seed, Progress, pyplot, rmse, save_figure, shape_of, start_run,
+                      write_result)
 
 __all__ = ["affine_copies", "run_reversibility"]
 
@@ -80,9 +79,7 @@ def run_reversibility(out_dir, seed=0, repeats=None, *, shape="Sshape", n_pairs=
     """
     from pndmp_core.pndmp import PNDMP
 
-    started = time.perf_counter()
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    started, out_dir = start_run(out_dir)
     t_base, base = load_lasa(shape, n_demos=1, step=5)[0]
     base = np.column_stack([np.interp(np.linspace(0, t_base[-1], n_points), t_base, base[:, d])
                             for d in range(base.shape[1])])
