@@ -158,7 +158,7 @@ def negative_of(demo, *, push=0.5, window=30, duration=None):
 
 
 def _rollout_geometry(demo):
-    """A stored rollout's parts: (executed, planned, use_plan, times, start, goal, contacts).
+    """Split a stored rollout: (executed, planned, use_plan, times, start, goal, contacts).
 
     ``planned`` is the plan when it is longer than the executed path (the rollout was cut
     short), else the executed path; ``times`` go with it; start and goal are the planned

@@ -31,16 +31,7 @@ from pndmp_ros.conversions import MessageFactory  # noqa: E402
 from pndmp_ros.demo_collector import DemoCollector  # noqa: E402
 from pndmp_ros.trajectory_server import TrajectoryServer  # noqa: E402
 
-START = np.array([0.4, -0.2, 0.3])
-GOAL = np.array([0.5, 0.2, 0.2])
-
-
-def _demo(k, n=60, duration=2.0):
-    t = np.linspace(0.0, duration, n)
-    s = t / duration
-    p = START + (GOAL - START) * (10 * s**3 - 15 * s**4 + 6 * s**5)[:, None]
-    p[:, 2] += 0.1 * np.sin(np.pi * s) + 0.004 * k
-    return t, p
+from ros_helpers import GOAL, plan_request, reach_demo as _demo  # noqa: E402
 
 
 @pytest.fixture
@@ -103,6 +94,23 @@ def test_factory_builds_rclpy_messages():
     assert cv.camera_info_to_intrinsics(info)["fy"] == 2.0
 
 
+def _teach(pub, label, factory, n=3):
+    """Publish ``n`` demonstrations and label each positive (retrying until it is stored)."""
+    deadline = time.monotonic() + 10
+    while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    for k in range(n):
+        t, p = _demo(k)
+        pub.publish(cv.arrays_to_path(factory, t, p, frame_id="world", stamp=10.0 + k))
+        deadline = time.monotonic() + 10
+        while True:
+            resp = _call(label, SetBool.Request(data=True))
+            if resp.success or time.monotonic() > deadline:
+                break
+            time.sleep(0.05)
+        assert resp.success, resp.message
+
+
 def _property_factory():
     factory = rclpy_factory()
     factory._by_slots = False           # the fallback: fields assigned through properties
@@ -162,23 +170,10 @@ def test_planned_path_and_markers_reach_a_late_subscriber(ros, tmp_path):
     f = rclpy_factory()
     pub = client.create_publisher(Path, "demonstrations", qos.PATH_QOS)
     label = client.create_client(SetBool, "label_demonstration")
-    deadline = time.monotonic() + 10
-    while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
-        time.sleep(0.05)
-    for k in range(3):
-        t, p = _demo(k)
-        pub.publish(cv.arrays_to_path(f, t, p, frame_id="world", stamp=10.0 + k))
-        deadline = time.monotonic() + 10
-        while not _call(label, SetBool.Request(data=True)).success:
-            assert time.monotonic() < deadline
-            time.sleep(0.05)
+    _teach(pub, label, f)
     assert _call(client.create_client(Trigger, "retrain"), Trigger.Request(),
                  timeout=120).success
-    request = GetPlan.Request()
-    request.start.pose.position.x, request.start.pose.position.y, \
-        request.start.pose.position.z = START
-    request.goal.pose.position.x, request.goal.pose.position.y, \
-        request.goal.pose.position.z = GOAL
+    request = plan_request()
     plan = _call(client.create_client(GetPlan, "plan"), request).plan
     deadline = time.monotonic() + 10
     while len(plan.poses) == 0 and time.monotonic() < deadline:
@@ -234,26 +229,10 @@ def test_server_and_collector_over_topics_and_services(ros, tmp_path):
     client.create_subscription(String, "model", models.append, qos.MODEL_QOS)
     pub = client.create_publisher(Path, "demonstrations", qos.PATH_QOS)
 
-    request = GetPlan.Request()
-    request.start.pose.position.x, request.start.pose.position.y, \
-        request.start.pose.position.z = START
-    request.goal.pose.position.x, request.goal.pose.position.y, \
-        request.goal.pose.position.z = GOAL
+    request = plan_request()
     assert len(_call(plan, request).plan.poses) == 0          # no model yet
 
-    deadline = time.monotonic() + 10
-    while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
-        time.sleep(0.05)
-    for k in range(3):
-        t, p = _demo(k)
-        pub.publish(cv.arrays_to_path(f, t, p, frame_id="world", stamp=10.0 + k))
-        deadline = time.monotonic() + 10
-        while True:
-            resp = _call(label, SetBool.Request(data=True))
-            if resp.success or time.monotonic() > deadline:
-                break
-            time.sleep(0.05)
-        assert resp.success, resp.message
+    _teach(pub, label, f)
     resp = _call(retrain, Trigger.Request(), timeout=120)
     assert resp.success, resp.message
     deadline = time.monotonic() + 10

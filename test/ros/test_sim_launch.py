@@ -34,6 +34,7 @@ from pndmp_ros.store import DemoStore  # noqa: E402
 from pndmp_ros import conversions as cv  # noqa: E402
 from pndmp_ros import qos  # noqa: E402
 from pndmp_ros._node import rclpy_factory  # noqa: E402
+from ros_helpers import plan_request  # noqa: E402
 
 NS = "pndmp_test"
 # demonstrations from above the box down into its centre cell: the open fingers (14 cm) are
@@ -91,12 +92,7 @@ class TestSimLaunch(unittest.TestCase):
         return future.result()
 
     def _plan(self, client):
-        request = GetPlan.Request()
-        request.start.pose.position.x, request.start.pose.position.y, \
-            request.start.pose.position.z = (float(v) for v in START)
-        request.goal.pose.position.x, request.goal.pose.position.y, \
-            request.goal.pose.position.z = (float(v) for v in GOAL)
-        return self._call(client, request).plan
+        return self._call(client, plan_request(START, GOAL)).plan
 
     def test_plan_label_retrain_mark_negative_retrain(self, data_dir):
         node, f = self.node, rclpy_factory()

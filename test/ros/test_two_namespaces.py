@@ -12,7 +12,6 @@ import tempfile
 import threading
 import time
 
-import numpy as np
 import pytest
 
 rclpy = pytest.importorskip("rclpy", reason="rclpy (ROS 2 Jazzy) is not installed")
@@ -36,16 +35,7 @@ from pndmp_ros._logic.wiring import ENDPOINTS  # noqa: E402
 from pndmp_ros._node import rclpy_factory  # noqa: E402
 from pndmp_ros.store import DemoStore  # noqa: E402
 
-START = np.array([0.4, -0.2, 0.3])
-GOAL = np.array([0.5, 0.2, 0.2])
-
-
-def _demo(k, n=60, duration=2.0):
-    t = np.linspace(0.0, duration, n)
-    s = t / duration
-    p = START + (GOAL - START) * (10 * s**3 - 15 * s**4 + 6 * s**5)[:, None]
-    p[:, 2] += 0.1 * np.sin(np.pi * s) + 0.004 * k
-    return t, p
+from ros_helpers import plan_request, reach_demo as _demo  # noqa: E402
 
 
 class Client:
@@ -91,12 +81,7 @@ def _wait(predicate, timeout, what):
 
 
 def _plan(client, ns):
-    request = GetPlan.Request()
-    request.start.pose.position.x, request.start.pose.position.y, \
-        request.start.pose.position.z = (float(v) for v in START)
-    request.goal.pose.position.x, request.goal.pose.position.y, \
-        request.goal.pose.position.z = (float(v) for v in GOAL)
-    return client.call(GetPlan, f"/{ns}/plan", request).plan
+    return client.call(GetPlan, f"/{ns}/plan", plan_request()).plan
 
 
 def test_two_robots_in_two_namespaces_are_isolated():
