@@ -73,3 +73,15 @@ def letter_b():
     if data is None:
         pytest.skip(f"letter data folder absent: {os.path.abspath(LETTERS_DIR)}")
     return data
+
+
+@pytest.fixture(scope="session")
+def letter_b_demos():
+    """Letter B's first 10 demonstrations: a list of (200, 2) position arrays."""
+    from pndmp_core.datasets import load_letters
+
+    try:
+        demos = load_letters("B", n_demos=10)
+    except FileNotFoundError as exc:
+        pytest.skip(f"2D letters data not available: {exc}")
+    return [y for _, y in demos]

@@ -92,17 +92,6 @@ def test_bad_bin_feature_raises(rng, value, exc, msg):
 
 # ---------------------------------------------------------------- PNDMP's default
 
-@pytest.fixture(scope="module")
-def letter_b():
-    from pndmp_core.datasets import load_letters
-
-    try:
-        demos = load_letters("B", n_demos=10)
-    except FileNotFoundError as exc:
-        pytest.skip(f"2D letters data not available: {exc}")
-    return [y for _, y in demos]
-
-
 def _plans(demos, seeds, negatives=(), **kwargs):
     out = []
     with warnings.catch_warnings():
@@ -115,15 +104,15 @@ def _plans(demos, seeds, negatives=(), **kwargs):
 
 
 @pytest.mark.parametrize("negative_weight", [0.0, 0.4])
-def test_default_plans_do_not_depend_on_random_state(letter_b, negative_weight):
-    negatives = [letter_b[9] + 0.5] if negative_weight else []
-    plans = _plans(letter_b[:9], (0, None), negatives, negative_weight=negative_weight)
+def test_default_plans_do_not_depend_on_random_state(letter_b_demos, negative_weight):
+    negatives = [letter_b_demos[9] + 0.5] if negative_weight else []
+    plans = _plans(letter_b_demos[:9], (0, None), negatives, negative_weight=negative_weight)
     for p in plans[1:]:
         assert_array_equal(p, plans[0])
 
 
-def test_pnkmeans_init_plans_do_depend_on_random_state(letter_b):
+def test_pnkmeans_init_plans_do_depend_on_random_state(letter_b_demos):
     """The control: with k-means++ seeding the same fit varies with the seed (spec 4)."""
-    plans = _plans(letter_b, (0, 1), init="pnkmeans")
-    extent = np.ptp(np.vstack(letter_b), axis=0).max()
+    plans = _plans(letter_b_demos, (0, 1), init="pnkmeans")
+    extent = np.ptp(np.vstack(letter_b_demos), axis=0).max()
     assert np.abs(plans[1] - plans[0]).max() > 1e-3 * extent

@@ -30,17 +30,6 @@ def synthetic_demos(n_demos=4, n_points=100, n_dims=2, seed=0, scale=1.0):
     return demos
 
 
-@pytest.fixture(scope="module")
-def letter_b():
-    from pndmp_core.datasets import load_letters
-
-    try:
-        demos = load_letters("B", n_demos=10)
-    except FileNotFoundError as exc:
-        pytest.skip(f"2D letters data not available: {exc}")
-    return [y for _, y in demos]
-
-
 def rmse(a, b):
     return float(np.sqrt(np.mean(np.sum((a - b) ** 2, axis=1))))
 
@@ -88,11 +77,11 @@ def test_modelling_f_itself_amplifies_the_differentiator_error():
     assert err_raw < 1e-2
 
 
-def test_generate_reaches_a_new_goal(letter_b):
-    model = quiet_fit(PNDMP(n_components=8, random_state=0), letter_b, dt=LETTERS_DT)
-    extent = np.ptp(np.vstack(letter_b), axis=0).max()
-    start = letter_b[0][0] + np.array([1.0, -2.0])
-    goal = letter_b[0][-1] + np.array([-3.0, 1.5])
+def test_generate_reaches_a_new_goal(letter_b_demos):
+    model = quiet_fit(PNDMP(n_components=8, random_state=0), letter_b_demos, dt=LETTERS_DT)
+    extent = np.ptp(np.vstack(letter_b_demos), axis=0).max()
+    start = letter_b_demos[0][0] + np.array([1.0, -2.0])
+    goal = letter_b_demos[0][-1] + np.array([-3.0, 1.5])
     traj = model.generate(start, goal)
     # s_end f != 0, so the rollout settles past x = 1 (PNDMP(settle=True), the default)
     assert traj.goal_error < 1e-3 * extent
@@ -139,21 +128,21 @@ def test_timed_demonstrations_are_resampled():
 
 # ---------------------------------------------------------------- negatives and lambda
 
-def test_lambda_zero_ignores_the_negatives(letter_b):
-    negatives = [letter_b[0] + np.array([0.0, 2.0])]
-    plain = quiet_fit(PNDMP(n_components=5, random_state=0), letter_b[:5], dt=LETTERS_DT)
+def test_lambda_zero_ignores_the_negatives(letter_b_demos):
+    negatives = [letter_b_demos[0] + np.array([0.0, 2.0])]
+    plain = quiet_fit(PNDMP(n_components=5, random_state=0), letter_b_demos[:5], dt=LETTERS_DT)
     with_neg = quiet_fit(PNDMP(n_components=5, negative_weight=0.4, random_state=0),
-                         letter_b[:5], negatives, dt=LETTERS_DT)
-    y0, g = letter_b[0][0], letter_b[0][-1]
+                         letter_b_demos[:5], negatives, dt=LETTERS_DT)
+    y0, g = letter_b_demos[0][0], letter_b_demos[0][-1]
     a = plain.generate(y0, g, settle=False).position
     b = with_neg.generate(y0, g, negative_weight=0.0, settle=False).position
     assert_allclose(a, b, rtol=0, atol=1e-12)
 
 
-def test_grid_points_equal_the_trained_fits(letter_b):
-    negatives = [letter_b[1] + np.array([1.0, 0.0])]
+def test_grid_points_equal_the_trained_fits(letter_b_demos):
+    negatives = [letter_b_demos[1] + np.array([1.0, 0.0])]
     model = quiet_fit(PNDMP(n_components=4, negative_weight=0.4, n_path_steps=2,
-                            random_state=0), letter_b[:4], negatives, dt=LETTERS_DT)
+                            random_state=0), letter_b_demos[:4], negatives, dt=LETTERS_DT)
     assert_allclose(model.path_.negative_weights, [0.0, 0.2, 0.4])
     s = np.linspace(0.01, 1.0, 7)[:, None]
     for lam, fit in zip(model.path_.negative_weights, model.fits_):
@@ -164,55 +153,55 @@ def test_grid_points_equal_the_trained_fits(letter_b):
         assert_allclose(got, expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())
 
 
-def test_trajectory_is_continuous_in_negative_weight(letter_b):
-    negatives = [letter_b[2] + np.array([0.0, 1.5])]
+def test_trajectory_is_continuous_in_negative_weight(letter_b_demos):
+    negatives = [letter_b_demos[2] + np.array([0.0, 1.5])]
     model = quiet_fit(PNDMP(n_components=5, negative_weight=0.3, random_state=0),
-                      letter_b[:6], negatives, dt=LETTERS_DT)
-    y0, g = letter_b[0][0], letter_b[0][-1]
+                      letter_b_demos[:6], negatives, dt=LETTERS_DT)
+    y0, g = letter_b_demos[0][0], letter_b_demos[0][-1]
     lams = np.linspace(0.0, 0.9, 91)
     paths = np.array([model.generate(y0, g, negative_weight=float(x), settle=False).position
                       for x in lams])
     jumps = np.abs(np.diff(paths, axis=0)).max(axis=(1, 2))
-    extent = np.ptp(np.vstack(letter_b), axis=0).max()
+    extent = np.ptp(np.vstack(letter_b_demos), axis=0).max()
     # Lipschitz-like bound: no step of 0.01 in lambda moves any point by more than 2 % of the
     # letter's extent, and no step jumps more than 5x the median step (no kinks or blow-ups)
     assert jumps.max() < 0.02 * extent
     assert jumps.max() < 5 * np.median(jumps) + 1e-12
 
 
-def test_partial_fit_keeps_the_lambda_zero_model(letter_b):
+def test_partial_fit_keeps_the_lambda_zero_model(letter_b_demos):
     model = quiet_fit(PNDMP(n_components=4, negative_weight=0.3, random_state=0),
-                      letter_b[:4], [letter_b[5] + 1.0], dt=LETTERS_DT)
+                      letter_b_demos[:4], [letter_b_demos[5] + 1.0], dt=LETTERS_DT)
     before = model.path_.at(0.0)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        model.partial_fit(negatives=[letter_b[6] - 1.0], dt=LETTERS_DT)
+        model.partial_fit(negatives=[letter_b_demos[6] - 1.0], dt=LETTERS_DT)
     after = model.path_.at(0.0)
     assert len(model.negative_samples_) == 2
     assert_allclose(after.means, before.means, rtol=0, atol=1e-12)
 
 
-def test_cached_forcing_follows_refits_and_stays_the_models(letter_b):
+def test_cached_forcing_follows_refits_and_stays_the_models(letter_b_demos):
     """generate caches the forcing per (lambda, T, n): a refit must not see the old one, and
     a caller writing into a returned array must not change the next plan."""
     model = quiet_fit(PNDMP(n_components=4, negative_weight=0.5, random_state=0),
-                      letter_b[:4], [letter_b[5] + 1.0], dt=LETTERS_DT)
-    start, goal = letter_b[0][0], letter_b[0][-1]
+                      letter_b_demos[:4], [letter_b_demos[5] + 1.0], dt=LETTERS_DT)
+    start, goal = letter_b_demos[0][0], letter_b_demos[0][-1]
     first = model.generate(start, goal, settle=False)
     first.force_covariance[:] = 0.0
     first.position[:] = 0.0
     again = model.generate(start, goal, settle=False)
     fresh = quiet_fit(PNDMP(n_components=4, negative_weight=0.5, random_state=0),
-                      letter_b[:4], [letter_b[5] + 1.0], dt=LETTERS_DT)
+                      letter_b_demos[:4], [letter_b_demos[5] + 1.0], dt=LETTERS_DT)
     assert_allclose(again.position, fresh.generate(start, goal, settle=False).position,
                     rtol=0, atol=0)
     assert np.all(np.diagonal(again.force_covariance, axis1=1, axis2=2) > 0)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        model.partial_fit(negatives=[letter_b[6] - 1.0], dt=LETTERS_DT)
+        model.partial_fit(negatives=[letter_b_demos[6] - 1.0], dt=LETTERS_DT)
         both = quiet_fit(PNDMP(n_components=4, negative_weight=0.5, random_state=0),
-                         letter_b[:4], [letter_b[5] + 1.0], dt=LETTERS_DT)
-        both.partial_fit(negatives=[letter_b[6] - 1.0], dt=LETTERS_DT)
+                         letter_b_demos[:4], [letter_b_demos[5] + 1.0], dt=LETTERS_DT)
+        both.partial_fit(negatives=[letter_b_demos[6] - 1.0], dt=LETTERS_DT)
     after = model.generate(start, goal, settle=False).position
     assert_allclose(after, both.generate(start, goal, settle=False).position, rtol=0, atol=0)
     assert np.max(np.abs(after - again.position)) > 1e-6      # the refit changed the plan
@@ -284,13 +273,14 @@ def test_bad_start_goal_raise(start, goal, msg):
         model.generate(start, goal)
 
 
-def test_generate_rejects_lambda_beyond_the_extrapolation_limit(letter_b):
+def test_generate_rejects_lambda_beyond_the_extrapolation_limit(letter_b_demos):
     model = quiet_fit(PNDMP(n_components=3, negative_weight=0.2, max_negative_weight=1.0,
-                            random_state=0), letter_b[:3], [letter_b[4]], dt=LETTERS_DT)
+                            random_state=0), letter_b_demos[:3], [letter_b_demos[4]],
+                      dt=LETTERS_DT)
     msg = ("negative_weight must be in [0, 1] (the extrapolation limit max_negative_weight), "
            "got 1.2.")
     with pytest.raises(ValueError, match=re.escape(msg)):
-        model.generate(letter_b[0][0], letter_b[0][-1], negative_weight=1.2)
+        model.generate(letter_b_demos[0][0], letter_b_demos[0][-1], negative_weight=1.2)
 
 
 def test_partial_fit_with_nothing_new_keeps_the_model():
