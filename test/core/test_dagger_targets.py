@@ -156,12 +156,17 @@ def _model(pos=None, k=4):
             _one_sided() if pos is None else pos)
 
 
-def test_force_domain_negative_has_a_one_signed_force_signature():
-    model = _model()
+def _plan_and_targets(model):
+    """The lambda = 0 plan, its end (x = 1) + 1, its positions there and fresh targets."""
     tr = model.generate(START, GOAL, negative_weight=0.0)
     end = tr.end_index + 1
     p0 = tr.position[:end]
-    s = TargetNegatives(p0, tr.t[:end], model.settings_)
+    return tr, end, p0, TargetNegatives(p0, tr.t[:end], model.settings_)
+
+
+def test_force_domain_negative_has_a_one_signed_force_signature():
+    model = _model()
+    tr, end, p0, s = _plan_and_targets(model)
     s.add_failure(p0, _contacts(p0, range(90, 111), [0.0, -1.0], 0.5))
     demo = lambda p: dict(times=tr.t[:end], positions=p, start=START, goal=GOAL)  # noqa: E731
     f0, fn = model.force_samples([demo(p0), demo(s.negative())])
@@ -179,10 +184,7 @@ def test_force_domain_negative_has_a_one_signed_force_signature():
 
 def test_first_refit_moves_the_deepest_contact_away_monotonically_in_lambda():
     model = _model()
-    tr = model.generate(START, GOAL, negative_weight=0.0)
-    end = tr.end_index + 1
-    p0 = tr.position[:end]
-    s = TargetNegatives(p0, tr.t[:end], model.settings_)
+    tr, end, p0, s = _plan_and_targets(model)
     # an obstacle on the inside of the arcs, below the plan: away is +y (up, outward)
     s.add_failure(p0, _contacts(p0, range(90, 111), [0.0, -1.0], 0.4))
     with warnings.catch_warnings():
