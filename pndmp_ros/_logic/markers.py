@@ -141,21 +141,15 @@ def demonstration_markers(factory, demos, *, displaced=None, cache=None):
                 f, frame_id=d.frame_id, ns=NS_DEMONSTRATIONS, id=d.id, type=LINE_STRIP,
                 action=ADD, points=_points(f, points), scale=LINE_WIDTH,
                 colour=LABEL_COLOURS.get(d.label, LABEL_COLOURS[None]))))
-        part = displaced.get(d.id)
-        if part is not None and len(part):
+        spheres = ((NS_DISPLACED, displaced.get(d.id), DISPLACED_COLOUR),
+                   (NS_CONTACTS, [c["point"] for c in d.contacts or ()], CONTACT_COLOUR))
+        for ns, part, colour in spheres:
+            if part is None or not len(part):
+                continue
             part = np.asarray(part, dtype=float)
             extras.append(cached(
-                (NS_DISPLACED, d.id, part.tobytes()),
-                lambda d=d, part=part: _marker(
-                    f, frame_id=d.frame_id, ns=NS_DISPLACED, id=d.id, type=SPHERE_LIST,
-                    action=ADD, points=_points(f, part), scale=SPHERE_DIAMETER,
-                    colour=DISPLACED_COLOUR)))
-        if d.contacts:
-            contact_points = np.array([c["point"] for c in d.contacts], dtype=float)
-            extras.append(cached(
-                (NS_CONTACTS, d.id, contact_points.tobytes()),
-                lambda d=d, cp=contact_points: _marker(
-                    f, frame_id=d.frame_id, ns=NS_CONTACTS, id=d.id, type=SPHERE_LIST,
-                    action=ADD, points=_points(f, cp), scale=SPHERE_DIAMETER,
-                    colour=CONTACT_COLOUR)))
+                (ns, d.id, part.tobytes()),
+                lambda d=d, ns=ns, part=part, colour=colour: _marker(
+                    f, frame_id=d.frame_id, ns=ns, id=d.id, type=SPHERE_LIST, action=ADD,
+                    points=_points(f, part), scale=SPHERE_DIAMETER, colour=colour)))
     return f.make("visualization_msgs/msg/MarkerArray", markers=markers + extras)
