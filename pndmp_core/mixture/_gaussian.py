@@ -17,6 +17,8 @@ __all__ = [
 ]
 
 _LOG_2PI = np.log(2.0 * np.pi)
+#: largest K * F * n computed as one stacked product in log_gaussian_density (16 MB)
+_STACKED_MAX = 2 ** 21
 
 _SINGULAR_MSG = (
     "covariances must be positive definite; the fit produced an ill-defined covariance "
@@ -98,12 +100,21 @@ def log_gaussian_density(X, means, covariances=None, *, prec_chol=None):
     # Feature-major work: (F, F) @ (F, n) products are ~20x faster in OpenBLAS than the
     # tall-skinny (n, F) @ (F, F) ones for small F (measured 1-3 ms vs 52 ms at n = 2e5, F = 3).
     # The result is computed as (K, n) and returned as its (n, K) transpose (a view), so that
-    # reductions over components run along contiguous memory.
-    XT = X.T
-    out = np.empty((n_components, n_samples))
-    for k in range(n_components):
-        y = prec_chol[k].T @ (XT - means[k][:, None])
-        out[k] = np.einsum("ij,ij->j", y, y)
+    # reductions over components run along contiguous memory. X^T is made contiguous first
+    # (a copy only when X is C-ordered): the broadcast subtractions on the strided view cost
+    # ~3x as much (measured 0.15 ms vs 0.05 ms at n = 1200, F = 4, K = 6; the copy 4 us).
+    XT = np.ascontiguousarray(X.T)
+    prec_T = prec_chol.transpose(0, 2, 1)
+    if n_components * n_features * n_samples <= _STACKED_MAX:
+        # one stacked product for all components: the same GEMM per component as the loop
+        # below (bit-identical), without K rounds of Python overhead (~2x on mixture fits)
+        y = np.matmul(prec_T, XT[None] - means[:, :, None])
+        out = np.einsum("kij,kij->kj", y, y)
+    else:   # large n: one component at a time keeps the temporaries at (F, n)
+        out = np.empty((n_components, n_samples))
+        for k in range(n_components):
+            y = prec_T[k] @ (XT - means[k][:, None])
+            out[k] = np.einsum("ij,ij->j", y, y)
     out = -0.5 * (n_features * _LOG_2PI + out) + log_det_prec[:, None]
     return out.T
 
