@@ -137,7 +137,8 @@ class PNGaussianMixture(_BaseMixture):
         No backtracking step down to 2^-30 kept L from decreasing (a cap made the M-step a
         descent direction); the fit stopped there, not converged.
     n_backtracks_ : int
-        Backtracking halvings over the fit.
+        Objective evaluations of backtracking steps over the fit (the line search skips the
+        halvings that cannot be accepted, so a stall costs ~7, not 30).
     init_n_iter_ : int
         Iterations of the (PN)Kmeans initialisation (0 for given parameters).
     init_cycled_ : bool

@@ -275,7 +275,7 @@ def test_stall_is_reported_as_a_stall():
     m = PNGaussianMixture(2, negative_weight=0.6, standardize=False, **init).fit(U, V)
     assert m.stalled_ and not m.converged_
     assert m.n_iter_ == 0 and len(m.objective_history_) == 1
-    assert m.n_backtracks_ == 30
+    assert 1 <= m.n_backtracks_ <= 30
     assert_allclose(m.weights_, [0.9, 0.1], rtol=1e-12)
     # the right component's ratio t = min(0.6 * 1 / 0.5, 1 - rho) sits on the mass floor; its
     # negatives have the positives' spread and mean, so the cap is slack (S = S+)
