@@ -79,7 +79,8 @@ class LineSearchResult:
     shapes: np.ndarray
 
 
-def lambda_line_search(generate, p0, constraints, outside, bound, grid, relax=2):
+def lambda_line_search(generate, p0, constraints, outside, bound, grid, relax=2,
+                       exhaustive=False):
     """Choose the query lambda (see the module docstring).
 
     Parameters
@@ -98,22 +99,35 @@ def lambda_line_search(generate, p0, constraints, outside, bound, grid, relax=2)
     relax : int, default=2
         At most this many doublings of ``bound`` when the choice would be ``grid[0]`` and
         infeasible (0: never relax).
+    exhaustive : bool, default=False
+        Generate a plan for every grid lambda. By default the search stops at the first
+        lambda that is shape-ok and feasible: that is the choice either way, and the plans
+        beyond it (about half the grid in the 3-D demo) cost a DAgger iteration ~0.1 s.
 
     Returns
     -------
     LineSearchResult
+        ``slacks`` and ``shapes`` are NaN for the lambdas not generated; ``n_shape_ok``
+        counts the generated ones.
     """
     grid = np.asarray(grid, float)
-    slacks = np.full(len(grid), -np.inf)
-    shapes = np.full(len(grid), np.inf)
+    slacks = np.full(len(grid), np.nan)
+    shapes = np.full(len(grid), np.nan)
     for k, lam in enumerate(grid):
         path = np.asarray(generate(float(lam)), float)
+        slacks[k], shapes[k] = -np.inf, np.inf
         if path.shape != p0.shape:
             continue
         d = path - p0
         shapes[k] = (float(np.sqrt(np.mean(np.sum(d[outside] ** 2, axis=1))))
                      if np.any(outside) else 0.0)
         slacks[k] = float(np.min(constraints.slack(path))) if len(constraints) else 0.0
+        if not exhaustive and slacks[k] >= 0 and (bound is None or shapes[k] <= bound):
+            n_ok = k + 1 if bound is None else int(np.sum(shapes[:k + 1] <= bound))
+            return LineSearchResult(negative_weight=float(lam), feasible=True,
+                                    min_slack=float(slacks[k]), shape_to_p0=float(shapes[k]),
+                                    n_shape_ok=n_ok, bound=bound, grid=grid,
+                                    slacks=slacks, shapes=shapes)
     used = bound
     for attempt in range(int(relax) + 1):
         k, ok, feasible = _choose(slacks, shapes, used)

@@ -247,6 +247,39 @@ def test_line_search_relaxes_the_bound_only_instead_of_falling_back_to_lambda_ze
     assert kept.negative_weight == pytest.approx(0.3) and kept.bound == 0.0031
 
 
+@settings(max_examples=30)
+@given(seed=st.integers(0, 2**16), need=st.floats(0.05, 3.0), bound=st.one_of(
+    st.none(), st.floats(1e-4, 0.05)), relax=st.integers(0, 2))
+def test_line_search_stopping_at_the_first_feasible_lambda_chooses_as_the_full_grid(
+        seed, need, bound, relax):
+    # a non-monotone response to lambda: the plan's lift and its shape cost wobble
+    rng = np.random.default_rng(seed)
+    p0 = _line()
+    bump = np.zeros_like(p0)
+    bump[80:121, 1] = 1.0
+    wobble = rng.uniform(0.5, 3.0, size=3)
+
+    def generate(lam):
+        lift = lam * (wobble[0] + np.sin(wobble[1] * 6.0 * lam))
+        return p0 + lift * bump + [0.0, 0.01 * lam * wobble[2]]
+
+    c = Constraints(2)
+    c.add(p0, [100], [[0.0, 1.0]], [need])
+    outside = np.ones(N, bool)
+    outside[70:131] = False
+    grid = default_lambda_grid()
+    full = lambda_line_search(generate, p0, c, outside, bound, grid, relax, exhaustive=True)
+    fast = lambda_line_search(generate, p0, c, outside, bound, grid, relax)
+    for name in ("negative_weight", "feasible", "min_slack", "shape_to_p0", "bound"):
+        assert getattr(fast, name) == getattr(full, name)
+    done = ~np.isnan(fast.slacks)
+    np.testing.assert_array_equal(fast.slacks[done], full.slacks[done])
+    if fast.feasible:        # generated up to the choice, not beyond
+        assert np.flatnonzero(done)[-1] == np.flatnonzero(grid == fast.negative_weight)[0]
+    else:
+        assert done.all() and fast.n_shape_ok == full.n_shape_ok
+
+
 def test_default_lambda_grid_is_the_specs():
     g = default_lambda_grid()
     np.testing.assert_allclose(g[:21], np.arange(21) * 0.01, atol=1e-12)
