@@ -45,6 +45,7 @@ bench: venv
 	$(PY) bench/core.py
 	$(PY) bench/sim.py
 	$(PY) bench/dagger.py
+	$(PY) bench/line_search.py
 	# needs rclpy (a sourced ROS 2 Jazzy): otherwise it prints why it skips the ROS part
 	$(PY) bench/ros_plan.py
 
