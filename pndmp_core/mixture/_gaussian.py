@@ -107,7 +107,8 @@ def log_gaussian_density(X, means, covariances=None, *, prec_chol=None):
     prec_T = prec_chol.transpose(0, 2, 1)
     if n_components * n_features * n_samples <= _STACKED_MAX:
         # one stacked product for all components: the same GEMM per component as the loop
-        # below (bit-identical), without K rounds of Python overhead (~2x on mixture fits)
+        # below (bit-identical), without K rounds of Python overhead (measured 0.68-0.75 of
+        # the loop's time at n = 1400-2000, K = 5-10)
         y = np.matmul(prec_T, XT[None] - means[:, :, None])
         out = np.einsum("kij,kij->kj", y, y)
     else:   # large n: one component at a time keeps the temporaries at (F, n)
