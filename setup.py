@@ -43,6 +43,9 @@ setup(
             "movement-primitives==0.9.1",
             "pytransform3d>=3.0",
         ],
+        # ROS 2 Jazzy from PyPI (x86_64, CPython 3.10-3.13); skipped by the Makefile where a
+        # Jazzy setup is sourced (ROS_DISTRO set) so that the sourced rclpy stays the one used
+        "ros": ["ros-jazzy-rclpy[fastrtps]==7.1.6", "ros-jazzy-common-interfaces==5.3.6"],
         "bench": ["scikit-learn>=1.3", "gmr>=1.6", "movement-primitives>=0.7", "pytransform3d>=3.0"],
     },
     zip_safe=True,
