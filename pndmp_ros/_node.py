@@ -55,8 +55,9 @@ class RclpyMessageFactory(MessageFactory):
     the generated ``__init__`` (its imports, defaults and keyword look-ups) and the property
     calls: 483 poses build in about 0.7 ms instead of 6 ms (``bench/ros_plan.py``). The slots
     are an implementation detail of ``rosidl_generator_py``, so the factory checks them on
-    first use: it builds a two-pose Path both ways and uses the slots only when the two are
-    equal and serialise to the same bytes; otherwise (another generator version), and when
+    first use: it builds two poses both ways and uses the slots only when the two are equal
+    and the slot-built ones come back equal from the wire (serialised, then deserialised);
+    otherwise (another generator version), and when
     ``ROS_PYTHON_CHECK_FIELDS=1`` asks for the generated field checks, it assigns the fields
     through the properties of default-constructed messages, as before. Both give equal
     messages (``test/ros/test_nodes_rclpy.py``).
@@ -83,18 +84,24 @@ class RclpyMessageFactory(MessageFactory):
         return path
 
     def _slots_agree(self):
-        """Whether slot-filled poses equal property-assigned ones (values and CDR bytes)."""
+        """Whether slot-filled poses equal property-assigned ones, before and after the wire.
+
+        Each slot-filled ``PoseStamped`` is serialised and read back, and must equal the
+        property-assigned one: what the bytes mean is compared, not the bytes, since CDR's
+        alignment padding is not initialised by every RMW (Fast DDS leaves it as it finds it).
+        """
         if os.environ.get("ROS_PYTHON_CHECK_FIELDS", "") == "1":
             return False
-        from rclpy.serialization import serialize_message
+        from rclpy.serialization import deserialize_message, serialize_message
 
         args = ("pndmp_check", [1, 2], [3, 999_999_999], [[0.1, -0.2, 0.3], [1e300, -0.0, 5e-324]],
                 [[0.5, -0.5, 0.5, -0.5], [0.0, 0.0, 0.0, 1.0]])
         try:
             by_slots = self._poses_by_slots(*args)
             by_properties = self._poses_by_properties(*args)
+            cls = self.cls("geometry_msgs/msg/PoseStamped")
             return by_slots == by_properties and all(
-                serialize_message(a) == serialize_message(b)
+                deserialize_message(serialize_message(a), cls) == b
                 for a, b in zip(by_slots, by_properties))
         except (AttributeError, TypeError):
             return False

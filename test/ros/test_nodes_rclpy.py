@@ -31,7 +31,7 @@ from pndmp_ros.conversions import MessageFactory  # noqa: E402
 from pndmp_ros.demo_collector import DemoCollector  # noqa: E402
 from pndmp_ros.trajectory_server import TrajectoryServer  # noqa: E402
 
-from ros_helpers import GOAL, plan_request, reach_demo as _demo  # noqa: E402
+from rclpy_helpers import GOAL, plan_request, reach_demo as _demo  # noqa: E402
 
 
 @pytest.fixture
@@ -136,8 +136,11 @@ def test_fast_path_builds_the_same_path_as_the_generic_factory(make_factory):
         slow = cv.arrays_to_path(generic, times, positions, frame_id="world",
                                  stamp=1700000000.25, orientations=q)
         assert isinstance(fast, Path) and fast == slow
-        assert serialize_message(fast) == serialize_message(slow)
-        back = cv.path_to_arrays(deserialize_message(serialize_message(fast), Path))
+        # what the wire means, not its bytes: CDR alignment padding is not initialised under
+        # every RMW (Fast DDS), so equal messages may serialise to different bytes
+        wire = deserialize_message(serialize_message(fast), Path)
+        assert wire == slow and deserialize_message(serialize_message(slow), Path) == fast
+        back = cv.path_to_arrays(wire)
         np.testing.assert_array_equal(back.positions, positions)
         np.testing.assert_allclose(back.stamps, 1700000000.25 + times, rtol=0, atol=1e-9)
 

@@ -34,7 +34,7 @@ from pndmp_ros.store import DemoStore  # noqa: E402
 from pndmp_ros import conversions as cv  # noqa: E402
 from pndmp_ros import qos  # noqa: E402
 from pndmp_ros._node import rclpy_factory  # noqa: E402
-from ros_helpers import plan_request  # noqa: E402
+from rclpy_helpers import plan_request  # noqa: E402
 
 NS = "pndmp_test"
 # demonstrations from above the box down into its centre cell: the open fingers (14 cm) are

@@ -35,7 +35,7 @@ from pndmp_ros._logic.wiring import ENDPOINTS  # noqa: E402
 from pndmp_ros._node import rclpy_factory  # noqa: E402
 from pndmp_ros.store import DemoStore  # noqa: E402
 
-from ros_helpers import plan_request, reach_demo as _demo  # noqa: E402
+from rclpy_helpers import plan_request, reach_demo as _demo  # noqa: E402
 
 
 class Client:
