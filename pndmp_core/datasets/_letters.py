@@ -2,11 +2,20 @@
 
 One ``<L>.npz`` per letter with ``pos``, ``vel``, ``acc`` of shape (n_demos, 2, 200), sampled
 at dt = 0.01 s (``vel`` is ``np.gradient(pos) / dt``). Origin: PbDlib (S. Calinon, Idiap;
-PbDlib-matlab is GPL-3.0, pbdlib-python says MIT); third-party data, not relicensed here.
+PbDlib-matlab is GPL-3.0, pbdlib-python says MIT); third-party data, not relicensed here and
+not shipped with pndmp.
 
-The folder is resolved in this order: the ``data_dir`` argument, the environment variable
-``PNDMP_LETTERS_DIR``, then ``shared/data/2Dletters`` beside the repository (the repository's
-sibling, found from this file's location and from the working directory).
+The folder is resolved in this order (:func:`letters_dir`):
+
+1. the ``data_dir`` argument, else the environment variable ``PNDMP_LETTERS_DIR`` (either
+   one is used as is: an error if it holds no ``.npz`` file);
+2. ``shared/data/2Dletters`` beside the repository (the repository's sibling, found from this
+   file's location and from the working directory);
+3. the cache ``<data_home>/2Dletters`` (default ``~/.cache/pndmp/2Dletters``, see
+   :func:`~pndmp_core.datasets.get_data_home`) when it holds all 26 letters;
+4. otherwise, with ``download_if_missing=True`` (the default), the letters are downloaded
+   into that cache from PbDlib at a pinned commit and checked against their sha256
+   (:func:`~pndmp_core.datasets.fetch_letters`), once.
 """
 from __future__ import annotations
 
@@ -18,8 +27,10 @@ from pathlib import Path
 import numpy as np
 
 from ..validation import check_scalar
+from ._download import fetch_letters, letters_cache_dir, missing_letters
 
-__all__ = ["LETTERS_DT", "LETTERS_ENV", "available_letters", "letters_dir", "load_letters"]
+__all__ = ["LETTERS", "LETTERS_DT", "LETTERS_ENV", "available_letters", "letters_dir",
+           "load_letters"]
 
 logger = logging.getLogger(__name__)
 
@@ -30,6 +41,9 @@ LETTERS_ENV = "PNDMP_LETTERS_DIR"
 """Environment variable that points to a letters folder."""
 
 _RELATIVE = Path("shared") / "data" / "2Dletters"
+
+LETTERS = tuple(chr(c) for c in range(ord("A"), ord("Z") + 1))
+"""The 26 letter names, ``"A"`` to ``"Z"``."""
 
 
 def _candidates():
@@ -45,13 +59,22 @@ def _has_letters(path):
     return path.is_dir() and any(path.glob("*.npz"))
 
 
-def letters_dir(data_dir=None):
-    """Resolve the 2D letters folder.
+def letters_dir(data_dir=None, *, data_home=None, download_if_missing=True):
+    """Resolve the 2D letters folder, downloading the letters into the cache if needed.
+
+    The order is the module's (``data_dir``, ``$PNDMP_LETTERS_DIR``, ``../shared`` beside the
+    repository, the cache, a download into the cache).
 
     Parameters
     ----------
     data_dir : str or path-like, optional
         A folder of ``<name>.npz`` files in the 2D letters format. When given it is used as is.
+    data_home : str or path-like, optional
+        Parent folder of the cache ``<data_home>/2Dletters``; default ``$PNDMP_DATA_HOME``,
+        else ``~/.cache/pndmp`` (see :func:`~pndmp_core.datasets.get_data_home`).
+    download_if_missing : bool, default=True
+        When no folder is found, download the 26 letters (3.2 MB) into the cache; when False,
+        raise ``FileNotFoundError`` instead.
 
     Returns
     -------
@@ -61,7 +84,11 @@ def letters_dir(data_dir=None):
     ------
     FileNotFoundError
         When ``data_dir`` (or ``$PNDMP_LETTERS_DIR``) holds no ``.npz`` file, or when no
-        default location does.
+        location holds the letters and ``download_if_missing`` is False. The message lists
+        the places tried and how to get the data.
+    LettersDownloadError
+        (an ``OSError``) When the download fails (offline, wrong sha256); see
+        :func:`~pndmp_core.datasets.fetch_letters`.
     """
     if data_dir is not None:
         path = Path(data_dir).expanduser()
@@ -80,17 +107,31 @@ def letters_dir(data_dir=None):
         if _has_letters(path):
             return path.resolve()
         tried.append(str(path))
+    cache = letters_cache_dir(data_home)
+    missing = missing_letters(cache)
+    if not missing:
+        return cache
+    if download_if_missing:
+        return fetch_letters(data_home=data_home)
+    state = "absent" if len(missing) == len(LETTERS) else f"lacks {', '.join(missing)}"
     raise FileNotFoundError(
         "2D letters folder not found; tried " + ", ".join(tried)
-        + f"; pass data_dir or set {LETTERS_ENV}.")
+        + f" and the cache {cache} ({state}). Download them (3.2 MB, once) with "
+        f"`pndmp data letters` or pndmp_core.datasets.fetch_letters(), or pass data_dir or "
+        f"set {LETTERS_ENV} to a folder of the letters' .npz files.")
 
 
-def available_letters(data_dir=None):
-    """Names (file stems) of the letters in the folder, sorted."""
-    return sorted(p.stem for p in letters_dir(data_dir).glob("*.npz"))
+def available_letters(data_dir=None, *, data_home=None, download_if_missing=True):
+    """Names (file stems) of the letters in the folder, sorted.
+
+    The parameters are those of :func:`letters_dir`.
+    """
+    folder = letters_dir(data_dir, data_home=data_home, download_if_missing=download_if_missing)
+    return sorted(p.stem for p in folder.glob("*.npz"))
 
 
-def load_letters(letter, *, data_dir=None, n_demos=None, first=0):
+def load_letters(letter, *, data_dir=None, n_demos=None, first=0, data_home=None,
+                 download_if_missing=True):
     """Load the demonstrations of one letter.
 
     Parameters
@@ -103,6 +144,11 @@ def load_letters(letter, *, data_dir=None, n_demos=None, first=0):
         Number of demonstrations to return (default: all from ``first`` on).
     first : int, default=0
         Index of the first demonstration returned.
+    data_home : str or path-like, optional
+        Parent folder of the letters cache; see :func:`letters_dir`.
+    download_if_missing : bool, default=True
+        Download the letters into the cache when no folder holds them; see
+        :func:`letters_dir`.
 
     Returns
     -------
@@ -113,11 +159,14 @@ def load_letters(letter, *, data_dir=None, n_demos=None, first=0):
     Raises
     ------
     FileNotFoundError
-        When the letter's file is missing.
+        When the letter's file is missing, or no folder is found and ``download_if_missing``
+        is False.
+    LettersDownloadError
+        (an ``OSError``) When the letters had to be downloaded and could not be.
     ValueError
         When the file is not in the letters format or ``n_demos`` is out of range.
     """
-    folder = letters_dir(data_dir)
+    folder = letters_dir(data_dir, data_home=data_home, download_if_missing=download_if_missing)
     path = folder / f"{letter}.npz"
     if not path.is_file():
         raise FileNotFoundError(
