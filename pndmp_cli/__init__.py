@@ -21,6 +21,7 @@ COMMANDS = (
     ("experiment", "pndmp_cli.experiment", "reproduce an experiment of the paper"),
     ("store", "pndmp_cli.store", "list, export or import the demonstration store"),
     ("learn", "pndmp_cli.learn", "learn a model file from a rosbag2 of demonstrations"),
+    ("data", "pndmp_cli.data", "download a data set into the cache (the 2D letters)"),
 )
 
 

@@ -29,8 +29,9 @@ def add_arguments(parser, cli_name="experiment"):
     parser.add_argument("--repeats", type=int, default=None,
                         help="repeats of letters/iterations (default: 100 and 50)")
     parser.add_argument("--data-dir", type=Path, default=None,
-                        help="2D letters folder (default: $PNDMP_LETTERS_DIR or "
-                             "../shared/data/2Dletters beside the repository)")
+                        help="2D letters folder (default: $PNDMP_LETTERS_DIR, "
+                             "../shared/data/2Dletters beside the repository, or the cache "
+                             "~/.cache/pndmp/2Dletters, downloaded on first use)")
     parser.add_argument("--jobs", type=int, default=None,
                         help="worker processes for letters, iterations, obstacles and "
                              "grasp-grid (default: 1; grasp-grid: 2)")
