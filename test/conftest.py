@@ -100,13 +100,17 @@ def run_cli(capsys):
 
 @pytest.fixture(scope="session")
 def letters_folder():
-    """The 2D letters folder; the test is skipped, with the reason, when it is absent."""
+    """The 2D letters folder (``$PNDMP_LETTERS_DIR``, ``../shared/data/2Dletters`` or the cache
+    ``~/.cache/pndmp/2Dletters``), never downloaded here: the test is skipped, with the way
+    to get the data, when no folder holds them."""
     from pndmp_core.datasets import letters_dir
 
     try:
-        return letters_dir()
+        return letters_dir(download_if_missing=False)
     except FileNotFoundError as exc:
-        pytest.skip(f"2D letters data absent (../shared/data/2Dletters): {exc}")
+        pytest.skip(f"2D letters data absent: {exc} To run this test, download them once with "
+                    f"`pndmp data letters` (or pndmp_core.datasets.fetch_letters()), or set "
+                    f"PNDMP_LETTERS_DIR to a folder of the letters' .npz files.")
 
 
 @pytest.fixture(scope="module")

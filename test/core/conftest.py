@@ -1,11 +1,6 @@
 """Seeded data factories shared by the mixture and GMR tests."""
-import os
-
 import numpy as np
 import pytest
-
-LETTERS_DIR = os.path.join(os.path.dirname(__file__), "..", "..", "..", "shared", "data",
-                           "2Dletters")
 
 
 def make_mixture(rng, n_components, n_features, spread=3.0):
@@ -24,16 +19,14 @@ def sample_mixture(rng, weights, means, covariances, n_samples):
     return np.concatenate(parts, axis=0)
 
 
-def letter_joint_data(letter="B", n_demos=10):
-    """Joint [phase, position] points of a 2D letter: (n_demos * 200, 3).
+def letter_joint_data(folder, letter="B", n_demos=10):
+    """Joint [phase, position] points of a 2D letter of ``folder``: (n_demos * 200, 3).
 
     A simple stand-in for the DMP's [s, f] data: the phase s = exp(-4.6 x), x = t / T, as
-    the input and the two positions as outputs. Returns None if the data folder is absent.
+    the input and the two positions as outputs.
     """
-    path = os.path.join(LETTERS_DIR, f"{letter}.npz")
-    if not os.path.exists(path):
-        return None
-    pos = np.load(path)["pos"][:n_demos]                    # (n_demos, 2, 200)
+    with np.load(folder / f"{letter}.npz") as data:
+        pos = data["pos"][:n_demos]                         # (n_demos, 2, 200)
     n_steps = pos.shape[2]
     phase = np.exp(-4.6 * np.linspace(0.0, 1.0, n_steps))
     rows = [np.column_stack([phase, demo.T]) for demo in pos]
@@ -68,20 +61,16 @@ def sampler():
 
 
 @pytest.fixture(scope="session")
-def letter_b():
-    data = letter_joint_data("B")
-    if data is None:
-        pytest.skip(f"letter data folder absent: {os.path.abspath(LETTERS_DIR)}")
-    return data
+def letter_b(letters_folder):
+    """Letter B's joint [phase, position] data (:func:`letter_joint_data`), (2000, 3); skipped
+    (``letters_folder``) when the letters are absent."""
+    return letter_joint_data(letters_folder, "B")
 
 
 @pytest.fixture(scope="session")
-def letter_b_demos():
-    """Letter B's first 10 demonstrations: a list of (200, 2) position arrays."""
+def letter_b_demos(letters_folder):
+    """Letter B's first 10 demonstrations: a list of (200, 2) position arrays; skipped
+    (``letters_folder``) when the letters are absent."""
     from pndmp_core.datasets import load_letters
 
-    try:
-        demos = load_letters("B", n_demos=10)
-    except FileNotFoundError as exc:
-        pytest.skip(f"2D letters data not available: {exc}")
-    return [y for _, y in demos]
+    return [y for _, y in load_letters("B", data_dir=letters_folder, n_demos=10)]

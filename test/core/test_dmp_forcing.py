@@ -1,5 +1,4 @@
 """Tests of pndmp_core.dmp._forcing: force extraction and amplitude scaling."""
-import os
 import re
 
 import numpy as np
@@ -10,13 +9,16 @@ from numpy.testing import assert_allclose
 from pndmp_core.dmp import (DMPSettings, amplitude_factors, extract_forcing, phase,
                             scaled_dimensions)
 
-LETTERS = os.path.join(os.path.dirname(__file__), "..", "..", "..", "shared", "data",
-                       "2Dletters")
 
+@pytest.fixture
+def letter(letters_folder):
+    """``letter(name, i=0)``: demo ``i`` of a 2D letter as (pos, vel, acc), each (200, 2)
+    (skipped when the letters are absent)."""
+    def load(name, i=0):
+        with np.load(letters_folder / f"{name}.npz") as d:
+            return d["pos"][i].T, d["vel"][i].T, d["acc"][i].T
 
-def _letter(name, i=0):
-    d = np.load(os.path.join(LETTERS, f"{name}.npz"))
-    return d["pos"][i].T, d["vel"][i].T, d["acc"][i].T
+    return load
 
 
 def _cubic(times):
@@ -58,9 +60,9 @@ def test_gradient_on_a_cubic_converges_at_second_order_inside():
     assert np.all(slopes > 1.8), slopes
 
 
-def test_supplied_derivatives_match_gradient_on_letters():
+def test_supplied_derivatives_match_gradient_on_letters(letter):
     # The letters' vel/acc were made with np.gradient: both paths must agree.
-    pos, vel, acc = _letter("B")
+    pos, vel, acc = letter("B")
     times = np.arange(pos.shape[0]) * 0.01
     settings = DMPSettings(differentiator="gradient")
     a = extract_forcing(times, pos, settings, velocities=vel, accelerations=acc)
@@ -68,8 +70,8 @@ def test_supplied_derivatives_match_gradient_on_letters():
     assert_allclose(a.applied, b.applied, rtol=1e-9, atol=1e-9 * np.abs(b.applied).max())
 
 
-def test_fields_phase_time_and_defaults():
-    pos, _, _ = _letter("E")
+def test_fields_phase_time_and_defaults(letter):
+    pos, _, _ = letter("E")
     times = 3.0 + np.arange(pos.shape[0]) * 0.01
     settings = DMPSettings(s_end=0.05)
     fs = extract_forcing(times, pos, settings)
@@ -82,8 +84,8 @@ def test_fields_phase_time_and_defaults():
     assert not fs.scaled.any() and np.all(fs.scale == 1.0)
 
 
-def test_explicit_goal_enters_linearly():
-    pos, _, _ = _letter("B")
+def test_explicit_goal_enters_linearly(letter):
+    pos, _, _ = letter("B")
     times = np.arange(pos.shape[0]) * 0.01
     settings = DMPSettings()
     g = pos[-1] + np.array([1.0, -2.0])
@@ -93,8 +95,8 @@ def test_explicit_goal_enters_linearly():
                     rtol=1e-9, atol=1e-9)
 
 
-def test_input_arrays_are_not_mutated():
-    pos, vel, acc = _letter("B")
+def test_input_arrays_are_not_mutated(letter):
+    pos, vel, acc = letter("B")
     times = np.arange(pos.shape[0]) * 0.01
     copies = [a.copy() for a in (times, pos, vel, acc)]
     extract_forcing(times, pos, velocities=vel, accelerations=acc)
@@ -102,9 +104,9 @@ def test_input_arrays_are_not_mutated():
         assert_allclose(a, c, rtol=0, atol=0)
 
 
-def test_scaling_threshold_leaves_small_dimension_unscaled():
+def test_scaling_threshold_leaves_small_dimension_unscaled(letter):
     # Letter B, demo 0: |g - y0| is 0.035 of the extent in x and 0.004 in y (measured).
-    pos, _, _ = _letter("B")
+    pos, _, _ = letter("B")
     extent = np.ptp(pos, axis=0).max()
     rel = np.abs(pos[-1] - pos[0]) / extent
     threshold = 0.5 * (rel[0] + rel[1])
@@ -129,8 +131,8 @@ def test_scaled_dimensions_and_factors():
     assert_allclose(amplitude_factors([1.0, 2.0], [3.0, 5.0], [True, False]), [2.0, 1.0])
 
 
-def test_explicit_mask_overrides_threshold():
-    pos, _, _ = _letter("B")
+def test_explicit_mask_overrides_threshold(letter):
+    pos, _, _ = letter("B")
     times = np.arange(pos.shape[0]) * 0.01
     fs = extract_forcing(times, pos, DMPSettings(amplitude_scaling=True), scaled=[True, True])
     assert fs.scaled.all()

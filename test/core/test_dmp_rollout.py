@@ -1,5 +1,4 @@
 """Tests of pndmp_core.dmp._rollout: reproduction, goal convergence, settling, units."""
-import os
 import re
 
 import numpy as np
@@ -10,12 +9,18 @@ from numpy.testing import assert_allclose
 from pndmp_core.dmp import (DMPSettings, amplitude_factors, differentiate, discretise,
                             extract_forcing, rollout, time_grid)
 
-LETTERS = os.path.join(os.path.dirname(__file__), "..", "..", "..", "shared", "data",
-                       "2Dletters")
+
+@pytest.fixture(scope="module")
+def b_positions(letters_folder):
+    """Letter B's positions, (n_demos, 2, 200) (skipped when the letters are absent)."""
+    with np.load(letters_folder / "B.npz") as d:
+        return d["pos"]
 
 
-def _letter_b():
-    pos = np.load(os.path.join(LETTERS, "B.npz"))["pos"][0].T     # (200, 2)
+@pytest.fixture
+def b_demo(b_positions):
+    """Letter B's demo 0: times (200,) in s (dt = 0.01), positions (200, 2), a fresh copy."""
+    pos = b_positions[0].T.copy()
     return np.arange(pos.shape[0]) * 0.01, pos
 
 
@@ -33,10 +38,10 @@ def _extent(pos):
     return float(np.max(np.ptp(pos, axis=0)))
 
 
-@pytest.mark.parametrize("make", [_letter_b, _synthetic], ids=["letter_B", "synthetic"])
+@pytest.mark.parametrize("make", ["letter_B", "synthetic"])
 @pytest.mark.parametrize("method", ["foh", "euler"])
-def test_reproduces_demonstration_with_its_own_forcing(make, method):
-    times, pos = make()
+def test_reproduces_demonstration_with_its_own_forcing(make, method, request):
+    times, pos = request.getfixturevalue("b_demo") if make == "letter_B" else _synthetic()
     settings = DMPSettings()
     fs = extract_forcing(times, pos, settings)
     r = rollout(fs.start, fs.goal, times, fs.applied, settings, method=method)
@@ -44,10 +49,10 @@ def test_reproduces_demonstration_with_its_own_forcing(make, method):
     assert rmse < 0.01 * _extent(pos)
 
 
-def test_moving_start_is_reproduced_with_its_initial_velocity():
+def test_moving_start_is_reproduced_with_its_initial_velocity(b_positions):
     # Letter B demo 7 is already moving at its first sample: from rest the reproduction is off
     # near x = 1/sqrt(K); with the estimated initial velocity it is accurate.
-    pos = np.load(os.path.join(LETTERS, "B.npz"))["pos"][7].T
+    pos = b_positions[7].T
     times = np.arange(pos.shape[0]) * 0.01
     settings = DMPSettings()
     fs = extract_forcing(times, pos, settings)
@@ -59,16 +64,16 @@ def test_moving_start_is_reproduced_with_its_initial_velocity():
     assert rmse < 0.01 * _extent(pos)
 
 
-def test_foh_reproduction_is_more_accurate_than_euler_on_letter_b():
-    times, pos = _letter_b()
+def test_foh_reproduction_is_more_accurate_than_euler_on_letter_b(b_demo):
+    times, pos = b_demo
     fs = extract_forcing(times, pos)
     err = {m: np.sqrt(np.mean((rollout(fs.start, fs.goal, times, fs.applied, method=m).position
                                - pos) ** 2)) for m in ("foh", "euler")}
     assert err["foh"] < err["euler"]
 
 
-def test_new_goal_is_reached_with_settle():
-    times, pos = _letter_b()
+def test_new_goal_is_reached_with_settle(b_demo):
+    times, pos = b_demo
     fs = extract_forcing(times, pos)
     start = fs.start + np.array([2.0, -1.0])
     goal = fs.goal + np.array([-4.0, 3.0])
@@ -131,9 +136,9 @@ def test_initial_velocity_matches_closed_form():
                     atol=1e-14)
 
 
-def test_real_time_units_scale_with_duration():
+def test_real_time_units_scale_with_duration(b_demo):
     # The same applied forcing over 2T: same path, velocity / 2, acceleration / 4.
-    times, pos = _letter_b()
+    times, pos = b_demo
     fs = extract_forcing(times, pos)
     r1 = rollout(fs.start, fs.goal, times, fs.applied)
     r2 = rollout(fs.start, fs.goal, 2.0 * times, fs.applied)
@@ -157,10 +162,10 @@ def test_velocity_and_acceleration_are_derivatives_of_position():
                     atol=2 * h**2 * np.abs(snap).max() / 6)
 
 
-def test_amplitude_scaling_on_is_affine_equivariant():
+def test_amplitude_scaling_on_is_affine_equivariant(b_demo):
     # With every dimension scaled, a new start/goal gives the reproduction mapped by
     # y -> y0' + c (y - y0), c = (g' - y0') / (g - y0): reversible.
-    times, pos = _letter_b()
+    times, pos = b_demo
     on = DMPSettings(amplitude_scaling=True, scaling_threshold=0.0)
     fs = extract_forcing(times, pos, on)
     assert fs.scaled.all()
@@ -178,9 +183,9 @@ def test_amplitude_scaling_on_is_affine_equivariant():
     assert_allclose(f_new, f_old, rtol=1e-7, atol=1e-7 * np.abs(f_old).max())
 
 
-def test_amplitude_scaling_off_is_affine_in_the_goal():
+def test_amplitude_scaling_off_is_affine_in_the_goal(b_demo):
     # Continuity: with scaling off the rollout depends affinely on (start, goal).
-    times, pos = _letter_b()
+    times, pos = b_demo
     fs = extract_forcing(times, pos)
     g1, g2 = fs.goal + [5.0, 0.0], fs.goal + [-5.0, 2.0]
     r1 = rollout(fs.start, g1, times, fs.applied)
@@ -306,8 +311,8 @@ def test_errors(grid, case, exc, msg):
         rollout(start, goal, times, applied, **kwargs)
 
 
-def test_inputs_are_not_mutated():
-    times, pos = _letter_b()
+def test_inputs_are_not_mutated(b_demo):
+    times, pos = b_demo
     fs = extract_forcing(times, pos)
     applied, t0 = fs.applied.copy(), times.copy()
     rollout(fs.start, fs.goal, times, fs.applied, settle=True)

@@ -1,17 +1,12 @@
 """The letters demo (pndmp_experiments.letters_demo) and its CLI command."""
 import json
 
-import pytest
-
 from pndmp_experiments.letters_demo import letters_demo
 from pndmp_experiments.letters import letter_task
 
 
-def test_letters_demo_moves_away_from_the_negatives(tmp_path):
-    try:
-        result = letters_demo(tmp_path, seed=0, plot=False)
-    except FileNotFoundError as exc:
-        pytest.skip(f"2D letters data not available: {exc}")
+def test_letters_demo_moves_away_from_the_negatives(tmp_path, letters_folder):
+    result = letters_demo(tmp_path, seed=0, plot=False)
     saved = json.loads((tmp_path / "letters_demo.json").read_text())
     assert saved["rows"] == result["rows"]
     rows = {r["negative_weight"]: r for r in result["rows"]}
