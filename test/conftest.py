@@ -108,9 +108,10 @@ def letters_folder():
     try:
         return letters_dir(download_if_missing=False)
     except FileNotFoundError as exc:
-        pytest.skip(f"2D letters data absent: {exc} To run this test, download them once with "
-                    f"`pndmp data letters` (or pndmp_core.datasets.fetch_letters()), or set "
-                    f"PNDMP_LETTERS_DIR to a folder of the letters' .npz files.")
+        how = "" if "pndmp data letters" in str(exc) else (
+            " Download them once with `pndmp data letters` (or pndmp_core.datasets."
+            "fetch_letters()), or set PNDMP_LETTERS_DIR to a folder of the letters' .npz files.")
+        pytest.skip(f"2D letters data absent (tests never download them): {exc}{how}")
 
 
 @pytest.fixture(scope="module")

@@ -106,7 +106,8 @@ def letters_dir(data_dir=None, *, data_home=None, download_if_missing=True):
     for path in _candidates():
         if _has_letters(path):
             return path.resolve()
-        tried.append(str(path))
+        if str(path) not in tried:
+            tried.append(str(path))
     cache = letters_cache_dir(data_home)
     missing = missing_letters(cache)
     if not missing:
