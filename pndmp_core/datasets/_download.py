@@ -215,7 +215,7 @@ def _download(url, timeout, cache):
     except urllib.error.HTTPError as exc:
         cause = f"HTTP {exc.code} {exc.reason}"
     except urllib.error.URLError as exc:
-        cause = str(exc.reason)
+        cause = f"{exc.reason} (offline, or the host cannot be reached)"
     except (OSError, http.client.HTTPException) as exc:   # timeouts, resets, IncompleteRead
         cause = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
     else:
@@ -224,8 +224,8 @@ def _download(url, timeout, cache):
         else:
             return bytes(data)
     raise LettersDownloadError(
-        f"could not download the 2D letters file {url}: {cause}. Nothing was written. "
-        + _by_hand(cache))
+        f"could not download the 2D letters file {url}: {cause}. Nothing was written for "
+        f"this file. " + _by_hand(cache))
 
 
 def _source_note(base_url, names):
@@ -313,8 +313,8 @@ def fetch_letters(*, data_home=None, download_if_missing=True, quiet=False, base
         if digest != checksums[name].lower():
             raise LettersDownloadError(
                 f"sha256 of {url} is {digest}, expected {checksums[name]}: not the pinned "
-                f"PbDlib file (a changed mirror or a corrupted transfer). Nothing was written. "
-                + _by_hand(cache))
+                f"PbDlib file (a changed mirror or a corrupted transfer). Nothing was written for "
+                f"this file. " + _by_hand(cache))
         try:
             arrays = convert_letter_mat(io.BytesIO(data))
         except ValueError as exc:
