@@ -1,4 +1,4 @@
-"""Which regression target for the GMM: the force f or the applied term s f? (spec section 1)
+"""Which regression target for the GMM: the force f or the applied term s f? (method 1.4)
 
 For letters B, E, Q, T, X (first 10 demos, K = 100, s_end = 0.01, savgol 11/4), a GMM is fitted
 on standardised [s, target] (scikit-learn GaussianMixture, full covariances, reg_covar 1e-6,
@@ -13,7 +13,7 @@ E[target | s] and Var[target | s] at the grid phases. The applied forcing is s E
   mean of the applied forcing over demos (the best any function of s alone can do), each demo's
   start/goal. RMSE / extent, mean over demos, mean +- std over seeds.
 - "s f | x": for reference, the bounded target with normalised time x as the GMM input
-  instead of the phase (not the spec's joint variable; the phase compresses the second half
+  instead of the phase (not the method's joint variable; the phase compresses the second half
   of the movement into s in [0.01, 0.1]).
 - std ratio: the GMR conditional std of f (target f: sqrt Cov[f|s]; target s f:
   sqrt(Cov[s f|s]) / s) divided by the across-demo std of f at the same step, median per

@@ -5,7 +5,7 @@ Run:  .venv/bin/python bench/line_search.py [pndmp arguments]
       --repeats 10 --jobs 2 --out /tmp/ls --force``)
 
 Runs the ``pndmp`` command with every PNEM line search also done as the plain scan
-``beta = 1, 1/2, ..., 2^-30`` (the first accepted wins; spec 4), the reference, and compares
+``beta = 1, 1/2, ..., 2^-30`` (the first accepted wins; method 4.7), the reference, and compares
 the two: the same accepted step and the same objective, or both a stall. It prints one table:
 searches, how many skipped halvings, objective evaluations of each and their ratio, and the
 searches where the two differ (``mismatches``, expected 0). The reference scans cost the

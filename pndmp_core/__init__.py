@@ -1,6 +1,6 @@
 """pndmp_core: positive-and-negative-demonstration DMP, without ROS.
 
-Notation (spec ../shared/docs/pndmp-spec.md): x = t / T normalised time, s = exp(-alpha_s x)
+Notation (docs/method.md): x = t / T normalised time, s = exp(-alpha_s x)
 the phase, y position, y0 start, g goal, f forcing term, lambda the negative weight
 (``negative_weight``), rho the mass floor, kappa the trust region.
 

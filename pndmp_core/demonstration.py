@@ -10,7 +10,7 @@ demonstration as any of:
   up to ``end_index`` (the settling tail is left out) with its requested start and goal.
 
 ``start`` and ``goal`` default to the first and last positions. A failed rollout used as a
-negative should carry its *planned* goal (spec section 7: the negative's force profile is
+negative should carry its *planned* goal (docs/method.md, 7.1: the negative's force profile is
 extracted with the rollout's own start, goal and duration); a path that stops short of the
 goal would otherwise be read as a motion to wherever it stopped.
 """

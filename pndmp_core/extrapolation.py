@@ -1,4 +1,4 @@
-"""Adjusting the negative weight at request time: the lambda path (spec section 6).
+"""Adjusting the negative weight at request time: the lambda path (docs/method.md, section 6).
 
 Training at one lambda gives one trajectory. To let an operator dial "how far from the
 negatives" continuously, without retraining and beyond the lambda where PNEM is stable, the

@@ -1,4 +1,4 @@
-"""Gaussian mixture regression (spec section 2).
+"""Gaussian mixture regression (docs/method.md, section 2.3).
 
 A mixture ``p(S) = sum_k pi_k N(S | mu_k, Sigma_k)`` over a joint variable ``S`` is split into an
 input block ``I`` and an output block ``O`` given as index lists (any split works: GMR is

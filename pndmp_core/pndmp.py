@@ -1,6 +1,6 @@
 """The PNDMP estimator: a DMP whose forcing term is a mixture trained by PNEM.
 
-Pipeline (spec sections 1-6):
+Pipeline (docs/method.md, sections 0-6):
 
 1. every demonstration is resampled to ``n_points`` uniform times and turned into force
    samples ``[s_m, target_m]`` by :func:`pndmp_core.dmp.extract_forcing` with its own start,
@@ -14,8 +14,8 @@ Pipeline (spec sections 1-6):
 
 The regression target is the *applied* forcing term ``s f`` (``force_target="applied"``, the
 default) rather than ``f`` itself, because dividing by ``s`` amplifies the late samples by up
-to ``1/s_end`` (spec section 1); the covariance of ``f`` is recovered as
-``Cov[s f | s] / s^2``. ``force_target="raw"`` models ``f`` as the spec writes it.
+to ``1/s_end`` (docs/method.md, 1.4); the covariance of ``f`` is recovered as
+``Cov[s f | s] / s^2``. ``force_target="raw"`` models ``f`` itself.
 
 References
 ----------

@@ -1,4 +1,4 @@
-"""DAgger with PNDMP: execute, collect an informative negative, refit (spec section 7).
+"""DAgger with PNDMP: execute, collect an informative negative, refit (docs/method.md, section 7).
 
 For a task (y0, g) in an environment with an obstacle the model does not know::
 
@@ -10,12 +10,12 @@ For a task (y0, g) in an environment with an obstacle the model does not know::
 
 Why an *informative* negative: a negative equal to the model's own output sits on the mixture
 mean, and the signed mean update ``sum_j eta_jk (v_j - mu_k)`` is then zero or nearly so; the
-loop repeats the same failure (spec 7, prototype: 0 of 8 cases cleared). A negative must say
+loop repeats the same failure (docs/method.md, section 7.2). A negative must say
 where the failure is, so the rollout is displaced *into* the obstacle along the contact normal,
 smoothly over a wide window around the contact, and PNEM pushes the model the other way.
 
-The default, ``dagger(..., negative="target")``, is the loop that converges (spec 7, "A loop
-that clears"): target negatives relative to the lambda = 0 plan ``p0``, an integral update of
+The default, ``dagger(..., negative="target")``, is the loop that converges (docs/method.md,
+section 7.4): target negatives relative to the lambda = 0 plan ``p0``, an integral update of
 the target per failure region (:class:`TargetNegatives`), one negative that replaces the last
 (``PNDMP.partial_fit(replace_negatives=True)``), contact normals projected across the path,
 force-domain bumps whose DMP response is the wanted offset, and a line search on the query

@@ -1,4 +1,4 @@
-"""The shape guard of the target loop: a line search on the query lambda (spec 7).
+"""The shape guard of the target loop: a line search on the query lambda (docs/method.md, 7.5).
 
 Every contact a failure reported is kept as a constraint: its waypoint index, the failed
 plan's position there, an away direction (the projected normal reversed) and a need (its
@@ -25,7 +25,7 @@ __all__ = ["Constraints", "LineSearchResult", "default_lambda_grid", "demos_spre
 
 
 def default_lambda_grid():
-    """0 to 0.2 by 0.01, then to 2.0 by 0.05 (spec 7)."""
+    """0 to 0.2 by 0.01, then to 2.0 by 0.05 (docs/method.md, 7.5)."""
     return np.unique(np.round(np.r_[np.arange(0.0, 0.2, 0.01), np.arange(0.2, 2.0 + 1e-9, 0.05)],
                               10))
 

@@ -1,4 +1,4 @@
-"""The DAgger loop with PNDMP and its shape guard (spec section 7)."""
+"""The DAgger loop with PNDMP and its shape guard (docs/method.md, section 7)."""
 from __future__ import annotations
 
 import logging
@@ -85,7 +85,7 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
            window=30, ramp=60, shape_bound_fraction=0.5, lambda_grid=None,
            search_range="grid", target_domain="force", direction="fixed", need_factor=1.2,
            guard=True, shape_window=None, shape_relax=2, deficit_floor=0.05):
-    """Run the DAgger loop of spec section 7 on a fitted PNDMP model.
+    """Run the DAgger loop of docs/method.md, section 7, on a fitted PNDMP model.
 
     Every iteration: generate a trajectory for (``start``, ``goal``), execute it, record
     success, first contact, minimum clearance, RMSE to the nearest positive demonstration and
@@ -93,7 +93,7 @@ def dagger(model, start, goal, executor, *, duration=None, max_iter=8, negative_
     ``trajectory.end_index``, x = 1: a settling tail is executed but not learned; with the
     trajectory's own times and planned start and goal) and refit, warm-started.
 
-    ``negative="target"`` (the default for PNDMP) is the converging loop of spec 7: the
+    ``negative="target"`` (the default for PNDMP) is the converging loop (method 7.4): the
     lambda = 0 plan ``p0`` is the reference; each failure region keeps a target offset ``G``
     updated by the integral rule ``G <- G - integral_gain E`` (``E``: the informative
     displacement of the current plan, ``push`` times the clearance deficit along the region's

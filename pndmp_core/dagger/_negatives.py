@@ -1,4 +1,4 @@
-"""Negatives built from failed rollouts (spec section 7)."""
+"""Negatives built from failed rollouts (docs/method.md, section 7)."""
 from __future__ import annotations
 
 import numbers
@@ -18,7 +18,7 @@ def _raised_cosine(offsets, half_width):
 
 def informative_negative(planned, contacts, *, push=0.5, window=30, executed=None,
                          perpendicular=False):
-    """Build the informative negative of a failed rollout (spec 7).
+    """Build the informative negative of a failed rollout (docs/method.md, 7.3).
 
     The path (``executed`` extended by ``planned`` from where it was cut, or ``planned``) is
     displaced toward the failure, into the obstacle along each contact normal (or only its part
@@ -45,7 +45,7 @@ def informative_negative(planned, contacts, *, push=0.5, window=30, executed=Non
         solved 8 of 24 (it clears the obstacle but breaks the shape bound more often).
     window : int, default=30
         Half-width of the smooth window in samples (>= 1); a narrow window puts the negative's
-        forces out of every mixture component's reach (spec 7).
+        forces out of every mixture component's reach (method 7.3).
     executed : array-like of shape (n_exec, n_dims), optional
         The executed path when it differs from the plan (e.g. cut short at a collision); its
         samples replace the plan's first ``n_exec`` ones.

@@ -1,4 +1,4 @@
-"""Target negatives of the converging DAgger loop (spec 7, "A loop that clears").
+"""Target negatives of the converging DAgger loop (docs/method.md, section 7.4).
 
 A failure region is a span of waypoint indices where rollouts hit the obstacle (contacts'
 index span +- ``window``); overlapping regions are merged. Each region keeps a target offset
@@ -158,7 +158,7 @@ class TargetNegatives:
     direction : {"fixed", "per_failure"}, default="fixed"
         "fixed": a region's away direction is set by its first failure and kept (later
         failures add ``gain push deficit`` along it); "per_failure": ``E`` from each
-        failure's own projected normals (spec 7 as measured).
+        failure's own projected normals (the first measurements; method 7.4).
     method : str, default="foh"
         The model's integrator.
     """
@@ -306,7 +306,7 @@ class TargetNegatives:
 
 
 def response_coefficient(model):
-    """``c = min(t / (1 - t), (1 - rho) / rho)`` of a model's signed mean (spec 7).
+    """``c = min(t / (1 - t), (1 - rho) / rho)`` of a model's signed mean (docs/method.md, 7.4).
 
     ``t`` is the model's training ``negative_weight`` (0.5 when it has none or it is 0) and
     ``rho`` its ``mass_floor`` (no cap when it has none).

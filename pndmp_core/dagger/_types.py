@@ -81,7 +81,7 @@ class Executor(Protocol):
 
 @dataclass
 class IterationRecord:
-    """Per-iteration report of :func:`dagger` (spec 7: what to report every iteration).
+    """Per-iteration report of :func:`dagger` (docs/method.md, section 7.1).
 
     Attributes
     ----------

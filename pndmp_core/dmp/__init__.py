@@ -1,4 +1,4 @@
-r"""Discrete DMP: canonical system, force extraction, integrators, rollout (spec section 1).
+r"""Discrete DMP: canonical system, force extraction, integrators, rollout (docs/method.md, 1).
 
 Notation, shared by every module of this package:
 

@@ -1,4 +1,4 @@
-"""Canonical system and time grids (spec section 1).
+"""Canonical system and time grids (docs/method.md, section 1.1).
 
 One canonical system drives every dimension: the phase :math:`s(x) = \\exp(-\\alpha_s x)`
 decays from 1 at :math:`x = 0` to :math:`s_{end}` at :math:`x = 1`, where :math:`x = t / T` is

@@ -1,4 +1,4 @@
-r"""Force extraction from a demonstration and amplitude scaling (spec section 1).
+r"""Force extraction from a demonstration and amplitude scaling (docs/method.md, 1.3).
 
 Given samples :math:`y_m` of a demonstration at times :math:`t_m` (duration
 :math:`T = t_{M-1} - t_0`), the forcing term in normalised time is

@@ -1,4 +1,4 @@
-r"""Reproduction: integrate the transformation system for a given applied forcing (spec 1).
+r"""Reproduction: integrate the transformation system for a given applied forcing (method 1.6).
 
 .. math:: y'' = K (g - y) - D y' + a(x), \qquad y(0) = y_0, \; y'(0) = 0
           \text{ (or a given initial velocity)},

@@ -1,4 +1,4 @@
-"""DMP hyperparameters as one validated, immutable value object (spec section 1)."""
+"""DMP hyperparameters as one validated, immutable value object (docs/method.md, 1.2)."""
 from __future__ import annotations
 
 import dataclasses

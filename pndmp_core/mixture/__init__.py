@@ -1,4 +1,4 @@
-"""Gaussian mixtures fitted with positive and negative samples (spec sections 2, 4, 5).
+"""Gaussian mixtures fitted with positive and negative samples (docs/method.md, 2-5).
 
 Notation: U = {u_i} positive points (N_U), V = {v_j} negative points (N_V), lambda the
 negative weight (``negative_weight``), rho the mass floor (``mass_floor``), c the covariance

@@ -1,4 +1,4 @@
-"""The fitting loop shared by the mixture estimators (spec section 4, "Monotone ascent").
+"""The fitting loop shared by the mixture estimators (docs/method.md, 4.1 and 4.7).
 
 ``_BaseMixture.fit`` owns the loop; subclasses provide ``_initial_parameters`` and
 ``_m_step``. One iteration:
@@ -315,7 +315,7 @@ class _BaseMixture:
                                                   stacked)
             n_backtracks += tries
             if not _accepts(state.objective, cand.objective):
-                # the safeguarded M-step is not an ascent direction here (spec 4): try the
+                # the safeguarded M-step is not an ascent direction here (method 4.7): try the
                 # subclass's fallback direction before declaring a stall
                 used_fallback = False
                 fallback = self._fallback_step(U, V, negative_weight, state, context)

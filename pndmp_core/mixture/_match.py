@@ -1,4 +1,4 @@
-"""Matching the components of two mixtures (spec sections 4 and 6).
+"""Matching the components of two mixtures (docs/method.md, 4.5 and 6.1).
 
 Used by the PNEM trust region (to pair each component with its lambda = 0 counterpart) and by
 the lambda continuation (to keep component k meaning the same thing along the path).

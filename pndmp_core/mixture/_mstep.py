@@ -1,4 +1,4 @@
-"""The safeguarded signed M-step of PNEM (spec section 4), as pure functions.
+"""The safeguarded signed M-step of PNEM (docs/method.md, 4.2-4.5), as pure functions.
 
 Notation: positives u_i with weights a_i = 1/N_U, negatives v_j with b_j = -lambda/N_V;
 responsibilities gamma_ik (positives) and eta_jk (negatives); N_k^+ = sum_i gamma_ik / N_U,

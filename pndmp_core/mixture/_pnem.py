@@ -1,4 +1,4 @@
-"""PNEM: EM with negative demonstrations (spec section 4); EM is ``negative_weight=0``.
+"""PNEM: EM with negative demonstrations (docs/method.md, 4); EM is ``negative_weight=0``.
 
 The estimator only holds state: the loop (E-step, accept/backtrack, convergence) is
 ``_base._BaseMixture.fit``, the safeguarded signed M-step (mass floor, covariance cap by
@@ -42,8 +42,8 @@ _OPTIONS = dict(init=("pnkmeans", "kmeans", "phase_bins", "given"),
 class PNGaussianMixture(_BaseMixture):
     """Gaussian mixture fitted by PNEM: maximum likelihood on positives, pushed off negatives.
 
-    Maximises ``L(theta) = mean_i log p(u_i) - lambda mean_j log p(v_j)`` (spec 3) by the
-    safeguarded signed EM of spec 4, with monotone acceptance and backtracking. With
+    Maximises ``L(theta) = mean_i log p(u_i) - lambda mean_j log p(v_j)`` (method 3) by the
+    safeguarded signed EM of method section 4, with monotone acceptance and backtracking. With
     ``negative_weight=0`` (or no negatives) it is EM and its iterates are scikit-learn's
     ``GaussianMixture(covariance_type="full")`` iterates under the same regularisation.
 
@@ -59,7 +59,7 @@ class PNGaussianMixture(_BaseMixture):
         c in [0, 1): ``S_k >= c S_k^+``; None disables the cap. Applies to
         ``negative_covariance="signed"`` only.
     negative_covariance : {"signed", "positive_scatter"}, default="signed"
-        Covariance of the signed M-step: the signed scatter about the signed mean (spec 4,
+        Covariance of the signed M-step: the signed scatter about the signed mean (method 4.4,
         with ``covariance_cap``), or the positives' scatter about the signed mean,
         ``S_k^+ + (mu_k - ubar_k)(mu_k - ubar_k)^T`` (never below ``S_k^+``; the cap is not
         applied). Same result at lambda = 0.
@@ -78,13 +78,13 @@ class PNGaussianMixture(_BaseMixture):
         cannot be, the plain signed step goes to the outer line search on L.
     gradient_fallback : bool, default=False
         When no step along the safeguarded M-step direction keeps L from decreasing (the
-        spec's stall: a cap or the trust region can turn it into a descent direction), try
+        stall of method 4.7: a cap or the trust region can turn it into a descent direction), try
         the means along the preconditioned gradient of L before stopping
         (:func:`~pndmp_core.mixture._mstep.gradient_mean_step`: ``d_k = r_k / N_k^+`` with the
         uncapped signed residual, an ascent direction; weights and covariances unchanged;
         projected into the trust region), with the same backtracking. The fit is still
         reported as stalled when that step improves L by less than ``tol``. Off by default
-        (the spec's PNEM); ``PNDMP`` turns it on (docs/decisions/mix.md).
+        (the formulation's PNEM); ``PNDMP`` turns it on (docs/decisions/mix.md).
     reg : float, default=1e-6
         Eigenvalue floor (standardised units, or data units with ``standardize=False``).
     reg_mode : {"clip", "add"}, default="clip"

@@ -1,4 +1,4 @@
-"""PNKmeans: Lloyd iterations with signed sample weights (spec section 5).
+"""PNKmeans: Lloyd iterations with signed sample weights (docs/method.md, section 5.2).
 
 Positives ``u_i`` carry ``a_i = 1/N_U``, negatives ``v_j`` carry ``b_j = -lambda/N_V``. Each
 point goes to its nearest centre; a centre moves to the signed weighted mean of its cluster
@@ -110,7 +110,7 @@ def _signed_objective(U, V, labels_u, labels_v, centres, negative_weight):
 
 def pn_kmeans(X_pos, X_neg=None, n_clusters=8, *, negative_weight=0.0, mass_floor=0.5,
               max_iter=300, init="k-means++", random_state=None):
-    """PNKmeans clustering of positives (and negatives), spec section 5.
+    """PNKmeans clustering of positives (and negatives), docs/method.md, 5.2.
 
     Parameters
     ----------
@@ -221,7 +221,7 @@ def _check_negatives(X_neg, n_features):
 
 def initial_mixture(U, V, labels_u, labels_v, centres, negative_weight, mass_floor, reg, *,
                     covariance_cap=None, reg_mode="clip", negative_covariance="signed"):
-    """GMM parameters from a (PN)Kmeans partition (spec 5).
+    """GMM parameters from a (PN)Kmeans partition (docs/method.md, 5.3).
 
     The signed M-step of PNEM with hard (one-hot) responsibilities: ``pi_k`` from the signed
     masses ``N_k^+ - lambda_k N_k^-``, ``mu_k`` the signed cluster mean (the PNKmeans centre
