@@ -1,4 +1,4 @@
-"""The paper's experiments (spec section 8), one module per experiment.
+"""The paper's experiments (docs/method.md, section 8), one module per experiment.
 
 Each experiment is a plain function ``run_<name>(out_dir, seed=0, repeats=..., ...) -> dict``
 that writes its figures (PNG, when matplotlib is installed) and its numbers

@@ -1,4 +1,4 @@
-"""Baseline experiment (spec 8): TLFSD against PNDMP with the same positives and negatives.
+"""Baseline experiment (method 8.6): TLFSD against PNDMP with the same positives and negatives.
 
 Two tasks, one table:
 

@@ -1,6 +1,6 @@
-"""Continuity experiment (spec 1 and 8.3): classic DMP vs GMR-DMP.
+"""Continuity experiment (docs/method.md, 1.5 and 8.3): classic DMP vs GMR-DMP.
 
-Definition (spec 1): a method is *continuous* when the recovered trajectory changes
+Definition (method 8.3): a method is *continuous* when the recovered trajectory changes
 continuously as the target moves along a line. Set-up: both settings learn the 7 LASA
 demonstrations of ``shape`` (Sshape by default, as in the reversibility experiment); the
 start is fixed at their mean start and the goal is swept along a horizontal line through the

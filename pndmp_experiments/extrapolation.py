@@ -1,10 +1,10 @@
-"""Extrapolation experiment (spec 8.2, the paper's adjustment figure).
+"""Extrapolation experiment (docs/method.md, 8.2; the paper's adjustment figure).
 
 One letter (B by default) with its 10 positives and 2 seeded negatives (as in the letters
 experiment) is fitted once along a lambda path (library defaults: 4 PNEM steps from 0 to
 ``negative_weight`` at the tight path tolerance), and the letter is recovered for a sweep of
 the request-time lambda* from 0 through the trained top and beyond it (linear extrapolation
-in the log-Euclidean chart, spec 6), without refitting.
+in the log-Euclidean chart, method 6.2), without refitting.
 
 Smoothness of the sweep, with step ``h`` and recovered paths ``y(lambda)`` (position units):
 

@@ -1,4 +1,4 @@
-"""Grasping in the grid box over every cell pair (spec 8.5): lambda = 0, PNDMP-DAgger, physics.
+"""Grasping in the grid box over every cell pair (method 8.5): lambda = 0, PNDMP-DAgger, physics.
 
 All 72 ordered (bottle cell, target cell) pairs of the 3 x 3 box in PyBullet, with the grasp
 demo's expert demonstrations and models (8 expert transfers between random cells and 6

@@ -1,4 +1,4 @@
-"""Iterations experiment (spec 8.1): EM vs PNEM and Kmeans vs PNKmeans on the letters.
+"""Iterations experiment (docs/method.md, 8.1): EM vs PNEM and Kmeans vs PNKmeans on the letters.
 
 The paper reports that the PN variants need fewer iterations. Here, per letter, the force
 samples ``U`` (10 positives) and ``V`` (2 seeded negatives, as in the letters experiment) are
@@ -10,7 +10,7 @@ built once; then for every repeat, with the same seed for both:
 
 with the same tolerance and ``max_iter``. Reported: the mean accepted iterations of EM and
 PNEM (over all runs, and over the runs that converged), how many PNEM runs stalled (a cap made
-the M-step a descent direction; spec 4) or hit ``max_iter``, and the mean iterations of the
+the M-step a descent direction; method 4.7) or hit ``max_iter``, and the mean iterations of the
 two initialisations with the number of PNKmeans cycles. Whichever way it comes out.
 """
 from __future__ import annotations

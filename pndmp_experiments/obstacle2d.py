@@ -1,4 +1,4 @@
-"""Obstacle experiment (spec 8.4): DAgger with an unmodelled circular obstacle, in 2-D.
+"""Obstacle experiment (docs/method.md, 8.4): DAgger with an unmodelled circular obstacle, in 2-D.
 
 Task: ``n_positives`` demonstrations from (0, 0) to (10, 0) in 2 s that bulge alternately
 up and down (``y = h sin(pi u)``, ``h = +-(2 + 0.3 N(0, 1))`` from the seed, minimum-jerk
@@ -10,16 +10,16 @@ clearance ``margin``), which returns contacts and the informative negative.
 
 Each case runs :func:`pndmp_core.dagger.dagger` (at most ``max_iter`` rollouts, shape bound
 ``shape_bound`` on the RMSE to the nearest positive) for several variants, to measure the
-choices spec 4 and 7 leave open:
+choices docs/method.md, sections 4 and 7, leave open:
 
 - ``informative``: informative negatives, posterior weights, no covariance cap (headline);
 - ``informative+cap``: the same with the library's covariance cap c = 0.25;
 - ``density``: informative negatives with the MM variant's density weights, no cap;
-- ``executed``: the executed path itself as the negative (spec 7: it should barely move);
-- ``no-trust-region``: informative negatives without the trust region (spec 4: positives on
+- ``executed``: the executed path itself as the negative (method 7.2: it should barely move);
+- ``no-trust-region``: informative negatives without the trust region (method 4.5: positives on
   both sides with a negative between them threw the prototype's path far away).
 
-Spec 7's measurement of a negative equal to the model's own output is repeated directly
+The argument of method 7.2 (a negative equal to the model's own output) is measured directly
 (``own_output_negative``): for K = 1, 3, 6, the lambda = 0 plan is added as the only negative
 at lambda = 0.6 and the change of the GMR mean of the forcing term is reported in standard
 deviations of the GMR (Mahalanobis, max and mean over the phase grid), with the largest
@@ -115,7 +115,7 @@ def _gmr_mean_cov(model, s, negative_weight):
 
 def own_output_negative(positives, *, negative_weight=0.6, seed=0, n_points=200,
                         components=(1, 3, 6)):
-    """Spec 7's measurement: how far a negative equal to the plan moves the GMR mean."""
+    """How far a negative equal to the plan moves the GMR mean (method 7.2)."""
     from pndmp_core.dmp import phase
 
     out = {}
@@ -161,7 +161,7 @@ def run_obstacle2d(out_dir, seed=0, repeats=None, *, n_positives=8, cases=CASES,
     variants : sequence of str, default=all of VARIANTS
         The first one is the headline (figure, summary).
     negative_weight : float, default=0.6
-        lambda (the prototype's value, spec 7).
+        lambda (the prototype's value, method section 7).
     n_components : int, default=8
     max_iter : int, default=8
     margin : float, default=0.1

@@ -8,7 +8,7 @@ pillar at 3, 8 and 15 mm (seeds 0-2), through the PandaExecutor (no ROS).
 
 Methods (:data:`METHODS`, a table of callables), each given at most ``max_iter`` rollouts:
 
-- ``PNDMP target``: ``dagger(..., negative="target")`` (the converging loop of spec 7 with its
+- ``PNDMP target``: ``dagger(..., negative="target")`` (the converging loop of method 7.4 with its
   line-search guard, dagger's defaults) on the scenario's model with
   :data:`TARGET_MODEL_SETTINGS` (reported as unavailable where ``dagger`` lacks the option);
 - ``PNDMP informative``: ``dagger(..., negative="informative")`` (informative negatives) on the
@@ -146,7 +146,7 @@ def oracle_method(case, *, max_iter, report, name, n_points=200):
 
 
 TARGET_MODEL_SETTINGS = dict(OBSTACLE_DEMO_SETTINGS)
-"""PNDMP settings of the target loop on top of each scenario's: the obstacle demo's (spec 7: no
+"""PNDMP settings of the target loop on top of each scenario's: the obstacle demo's (method 7.4: no
 trust region, the positives' scatter about the signed mean, phase-binned initialisation)."""
 
 METHODS = {

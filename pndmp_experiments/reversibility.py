@@ -1,6 +1,6 @@
-"""Reversibility experiment (spec 1 and 8.3): classic DMP vs GMR-DMP.
+"""Reversibility experiment (docs/method.md, 1.5 and 8.3): classic DMP vs GMR-DMP.
 
-Definition (spec 1): a method is *reversible* when the trajectories S2 that it recovers from
+Definition (method 8.3): a method is *reversible* when the trajectories S2 that it recovers from
 demonstrations S1, for the same starts and goals as S1, give back S1.
 
 Set-up: the base shape is the first LASA demonstration of ``shape`` (Sshape by default: its

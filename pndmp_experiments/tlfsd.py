@@ -1,7 +1,7 @@
 r"""TLFSD baseline: learning from successful and failed demonstrations via optimisation.
 
 Hertel and Ahmadzadeh, "Learning from successful and failed demonstrations via optimization",
-IROS 2021, as specified in the project spec (section 8), implemented here as a comparison
+IROS 2021, as described in docs/method.md (section 8.6), implemented here as a comparison
 baseline for PNDMP. Two GMMs over the joint variable ``[x, y]`` (normalised time
 ``x = t / T`` in [0, 1], position ``y``) are fitted, one on the successful and one on the
 failed demonstrations (EM: :class:`~pndmp_core.mixture.PNGaussianMixture` with

@@ -9,7 +9,7 @@ once with one negative:
   raised-cosine window of half-width 30 samples (``informative_negative``, push 0.5 of a
   16 mm deficit): a refit that works lifts the plan;
 - ``up``: the same displacement upwards: a refit that works lowers the plan;
-- ``none``: the plan itself (spec 7: it should not move the plan much at all).
+- ``none``: the plan itself (method 7.2: it should not move the plan much at all).
 
 It prints the change of the plan's height at mid-path (mm) per seed. With ``--sweep`` it
 instead refits once per displacement (2 to 32 mm down, seed 0) and prints the lift each one

@@ -10,7 +10,7 @@ A. Letters B, E, Q, T, X (10 positives, 2 seeded local-deformation negatives fro
 B. A 2D toy obstacle case: positives y = a sin(pi x) from (0, 0) to (1, 0), a in [0.15, 0.35];
    (x progresses as x + b sin(2 pi x), |b| < 0.03), an unmodelled disc obstacle (radius 0.07)
    just above the mean path; one negative = the mean demonstration
-   displaced into the obstacle over a wide window (spec 7). PNDMP is fitted with the
+   displaced into the obstacle over a wide window (method 7.3). PNDMP is fitted with the
    negative for covariance_cap in {0.25, None} x negative_weighting in {"posterior",
    "density"} and lambda in {0.3, 0.6, 0.9}; reported: clearance of the generated path
    (> 0 = collision-free), RMSE to the nearest positive demonstration, stalls.
