@@ -3,7 +3,7 @@
 Trajectories are 3-D grasp-target paths (panda_grasptarget, joint/link 11) with the hand
 pointing down and a fixed yaw; :class:`SimBridgeCore` plays them (kinematic or physics) and
 returns a :class:`pndmp_core.dagger.Outcome` whose contacts have normals from the robot into
-the obstacle, so that the DAgger loop can build informative negatives (spec 7).
+the obstacle, so that the DAgger loop can build informative negatives (docs/method.md, 7.3).
 """
 from __future__ import annotations
 
@@ -165,7 +165,7 @@ class PandaExecutor:
 
     Every call first runs ``prepare(bridge, world_positions)`` (when given) to put the world in
     the rollout's start state, then plays the trajectory and, for a failed rollout, builds the
-    informative negative from its contacts (spec 7).
+    informative negative from its contacts (docs/method.md, section 7.3).
 
     Parameters
     ----------

@@ -3,7 +3,7 @@
 The camera looks straight down from ``SceneConfig.camera_position``; the image's "up" is world
 +x (away from the robot). The pinhole model is derived from PyBullet's view and projection
 matrices. TinyRenderer puts pixel centres on integer coordinates counted from the *bottom* row
-and then flips the rows (sim-notes), so in the OpenCV convention of
+and then flips the rows (see docs/ARCHITECTURE.md), so in the OpenCV convention of
 :class:`~pndmp_perception.CameraModel` the centred frustum has ``cx = width / 2`` and
 ``cy = height / 2 - 1``, not the textbook ``(width - 1) / 2, (height - 1) / 2`` (half a pixel
 off); test/sim/test_camera.py holds the model to the renderer.

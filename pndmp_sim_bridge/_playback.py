@@ -1,7 +1,7 @@
 """Cartesian playback on the Panda: IK per waypoint, kinematic or physics, with contacts.
 
 Every waypoint of a grasp-target path (positions (n, 3), orientations) is solved by IK in two
-steps (sim-notes): a null-space solve within the joint limits, seeded by the previous
+steps (docs/ARCHITECTURE.md): a null-space solve within the joint limits, seeded by the previous
 waypoint's answer, then a plain refine from there, kept only if it stays inside the limits.
 Kinematic playback resets the joints (fast, for checks); physics playback drives them with
 position control for ``substeps`` simulation steps per waypoint (for grasping).
@@ -118,7 +118,7 @@ def solve_ik(scene, position, orientation, seed_q, *, refine=True, tol=1e-5):
     seed_q : array-like of shape (7,)
         Starting configuration (never all zeros: a singular start).
     refine : bool, default=True
-        Follow the null-space solve by plain solves (sim-notes: ~0.7 mm -> ~0.01 mm), up to
+        Follow the null-space solve by plain solves (docs/ARCHITECTURE.md), up to
         four rounds until the position error is below ``tol`` (m); a plain answer outside the
         joint limits is rejected.
 

@@ -2,7 +2,7 @@
 
 - :func:`grasp_demo` (:mod:`.grasp`): the overhead camera finds the bottle; PNDMP plans the
   approach and the transfer from expert demonstrations; every failed kinematic rollout becomes a
-  negative built from its contacts (spec 7) and the model is refitted until a plan clears the
+  negative built from its contacts (method 7.4) and the model is refitted until a plan clears the
   grid box's walls; the final plans are replayed with physics.
 - :func:`obstacle_demo` (:mod:`.obstacle`): a free-space reach over the box, an unmodelled box
   obstacle on the learned path, DAgger to a collision-free path.

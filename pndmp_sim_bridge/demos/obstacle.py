@@ -1,4 +1,4 @@
-"""DAgger around an unmodelled box obstacle on the Panda's learned reach (spec 8, item 4)."""
+"""DAgger around an unmodelled box obstacle on the Panda's learned reach (docs/method.md, 8.4)."""
 from __future__ import annotations
 
 import json
@@ -88,7 +88,7 @@ def reach_executor(scene, goal, frame):
 
 MODEL_SETTINGS = dict(trust_region=None, negative_covariance="positive_scatter",
                       init="phase_bins", n_path_steps=1, path_tol=1e-6)
-"""PNDMP settings of the target loop (spec 7): no trust region (it caps the lift at about
+"""PNDMP settings of the target loop (method 7.4): no trust region (it caps the lift at about
 8-10 mm here), the positives' scatter about the signed mean, phase-binned initialisation, and
 one PNEM fit on the lambda path at tol 1e-6 (the experiments' setting; a refit's cost)."""
 
@@ -96,7 +96,7 @@ one PNEM fit on the lambda path at tol 1e-6 (the experiments' setting; a refit's
 def obstacle_demo(out_dir=None, seed=0, max_iter=6, *, gui=False, negative_weight=0.6,
                   n_demos=6, obstacle_at=0.5, progress_stream=None, negative="target",
                   model_kwargs=None, dagger_kwargs=None):
-    """DAgger around an unmodelled box obstacle on the Panda's learned reach (spec 8, item 4).
+    """DAgger around an unmodelled box obstacle on the Panda's learned reach (docs/method.md, 8.4).
 
     The expert reaches run over the grid box from its left column to its right one, with
     varied arcs. A box obstacle standing in the centre cell is placed under the middle of the
