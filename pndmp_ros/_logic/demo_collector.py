@@ -6,7 +6,7 @@
 - ``mark_negative`` labels the most recent rollout negative. When no unmarked rollout is
   there yet (the mark can overtake its rollout on another topic), the next rollout arriving
   within ``mark_timeout`` seconds is marked.
-- At training time the negative rollouts become the target loop's negatives of spec section 7
+- At training time the negative rollouts become the target loop's negatives (method 7.4, 7.6)
   (``negative_mode="target"``, the default; :func:`pndmp_ros._logic.negatives.target_negatives`):
   the rollouts with contacts of one task are replayed, oldest first, into failure regions with
   an integral update against the model's lambda = 0 plan, giving one negative per task that

@@ -1,10 +1,10 @@
 """From stored rollouts to training negatives, and matching rollouts to their plans.
 
-- :func:`negative_of` turns a stored demonstration into the negative it stands for (spec 7): an
+- :func:`negative_of` turns a stored demonstration into the negative it stands for (method 7.3): an
   operator's negative as it is; a rollout, with its planned start and goal, as its informative
   negative (with contacts) or as executed, extended by its plan when it was cut short.
 - :func:`target_negatives` turns all stored negatives into the target loop's training set
-  (spec 7, "A loop that clears"): the rollouts with contacts of one task are replayed, in
+  (docs/method.md, 7.4 and 7.6): the rollouts with contacts of one task are replayed, in
   order, into one :class:`pndmp_core.dagger.TargetNegatives` (integral update per failure
   region against the model's lambda = 0 plan), which gives ONE negative per task.
 - :class:`StampCache` keeps what arrives before the message it belongs to (a plan before its
@@ -118,7 +118,7 @@ def cut_settling_tail(times, positions, duration):
 
 
 def negative_of(demo, *, push=0.5, window=30, duration=None):
-    """Return the negative demonstration a stored one stands for (spec 7).
+    """Return the negative demonstration a stored one stands for (docs/method.md, 7.3).
 
     Parameters
     ----------

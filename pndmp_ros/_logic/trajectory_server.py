@@ -75,7 +75,7 @@ class TrajectoryServerCore:
     frame_id : str, default="world"
         Frame of requests and plans.
     negative_weight : float, default=0.5
-        lambda at request time (spec 6); changed at run time by :meth:`set_negative_weight`.
+        lambda at request time (method 6.2); changed at run time by :meth:`set_negative_weight`.
     duration : float, default=0.0
         Plan duration in seconds; 0 means the model's (mean of its positives).
     n_points : int, default=0
