@@ -1,4 +1,4 @@
-"""PNEM's backtracking line search and the evaluation behind it (spec 4, "Monotone ascent").
+"""PNEM's backtracking line search and the evaluation behind it (docs/method.md, 4.7).
 
 The search skips the halvings that the objective's linear regime rules out; every test here
 compares it with the plain scan ``beta = 1, 1/2, ..., 2^-30`` (first accepted wins), written

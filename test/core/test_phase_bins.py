@@ -112,7 +112,7 @@ def test_default_plans_do_not_depend_on_random_state(letter_b_demos, negative_we
 
 
 def test_pnkmeans_init_plans_do_depend_on_random_state(letter_b_demos):
-    """The control: with k-means++ seeding the same fit varies with the seed (spec 4)."""
+    """The control: with k-means++ seeding the same fit varies with the seed (method 5.2)."""
     plans = _plans(letter_b_demos, (0, 1), init="pnkmeans")
     extent = np.ptp(np.vstack(letter_b_demos), axis=0).max()
     assert np.abs(plans[1] - plans[0]).max() > 1e-3 * extent

@@ -68,7 +68,7 @@ def test_forcing_that_one_component_represents_is_reproduced():
 
 
 def test_modelling_f_itself_amplifies_the_differentiator_error():
-    # Spec section 1's trap: f = (s f) / s divides the derivative error by s (up to
+    # docs/method.md, 1.4: f = (s f) / s divides the derivative error by s (up to
     # 1/s_end = 100x late in the motion), so with the same representable law the raw target
     # reproduces worse than the applied one; it still meets the 1 % reproduction bound.
     _, _, err_applied = _affine_target_demo("applied")

@@ -1,4 +1,4 @@
-"""Tests of PNGaussianMixture (spec sections 3 and 4)."""
+"""Tests of PNGaussianMixture (docs/method.md, sections 3 and 4)."""
 import re
 import warnings
 
@@ -264,7 +264,7 @@ def test_trust_region_bounds_the_mahalanobis_displacement(rng):
 
 
 def test_stall_is_reported_as_a_stall():
-    # Spec 3/4 two-cluster case: lambda times the right cluster's share of negatives (0.6)
+    # The two-cluster case of method 3/4: lambda times the right cluster's share of negatives (0.6)
     # exceeds its share of positives (0.5), so L grows as pi_2 -> 0; from pi_2 = 0.1 the
     # mass floor pushes pi_2 back up to 1/3, a descent direction for every step size.
     z = np.sqrt(2) * scipy.special.erfinv(np.linspace(-0.98, 0.98, 50))[:, None]

@@ -103,7 +103,7 @@ def test_fallback_respects_the_trust_region():
 
 
 def test_a_stall_in_the_weights_stays_a_stall():
-    # The spec's two-cluster case: the failing direction is in the weights (the mass floor
+    # The method's two-cluster case: the failing direction is in the weights (the mass floor
     # pushes pi_2 back up), the means already sit at their clusters' centres, so the means-only
     # fallback has nothing (above tol) to add and the stall is still reported.
     z = np.sqrt(2) * scipy.special.erfinv(np.linspace(-0.98, 0.98, 50))[:, None]

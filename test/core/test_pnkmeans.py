@@ -1,4 +1,4 @@
-"""Tests of PNKmeans (spec section 5): Lloyd parity, cycles, the mass floor, the GMM init."""
+"""Tests of PNKmeans (docs/method.md, 5.2): Lloyd parity, cycles, the mass floor, the GMM init."""
 import re
 
 import numpy as np
@@ -28,7 +28,7 @@ def test_lambda_zero_equals_sklearn_lloyd(seed, n_clusters, n_features, mixture_
     X = sampler(rng, *mixture_factory(rng, 4, n_features), 300)
     centres = X[rng.choice(len(X), n_clusters, replace=False)]
     ours = pn_kmeans(X, None, n_clusters, init=centres)
-    # Spec 5: scikit-learn relocates a cluster that becomes empty, plain Lloyd keeps its centre,
+    # Method 5: scikit-learn relocates a cluster that becomes empty, plain Lloyd keeps its centre,
     # so the two agree only on runs where no cluster ever empties (checked iteration by
     # iteration: both are identical up to the first empty cluster).
     for n_iter in range(1, ours["n_iter"] + 1):
@@ -59,7 +59,7 @@ def test_negatives_ignored_at_lambda_zero(rng):
 
 
 def test_spec_two_cycle_is_detected():
-    # spec 5: positives {-2.2, -2}, {2, 2.2}, one negative at 0.05, lambda = 0.6
+    # method 5.2: positives {-2.2, -2}, {2, 2.2}, one negative at 0.05, lambda = 0.6
     U = np.array([[-2.2], [-2.0], [2.0], [2.2]])
     V = np.array([[0.05]])
     res = pn_kmeans(U, V, 2, negative_weight=0.6, init=np.array([[-2.1], [2.1]]))

@@ -17,7 +17,7 @@ def test_obstacle_task_passes_on_both_sides():
 def test_obstacle_dagger_ends_collision_free_where_the_plan_alone_does_not(tmp_path,
                                                                            monkeypatch):
     # The experiment at its default cases: every lambda = 0 plan hits its obstacle; with the
-    # informative negatives of spec 7 DAgger ends collision-free (within the shape bound) in
+    # informative negatives of method 7.3 DAgger ends collision-free (within the shape bound) in
     # more cases than with negatives equal to the executed path, and in at least one.
     # Pinned to the signed-scatter M-step (PNDMP's default before "positive_scatter"): with
     # the new default this informative loop clears 0 of the 4 cases (1 of 4 with the signed

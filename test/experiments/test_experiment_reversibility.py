@@ -23,7 +23,7 @@ def test_reversibility_scaling_on_recovers_its_demonstrations_better(tmp_path):
     on = result["settings"]["classic DMP (scaling on)"]
     off = result["settings"]["GMR-DMP (scaling off)"]
     assert on["scaled_dims"] == [True, True] and off["scaled_dims"] == [False, False]
-    # spec 1: amplitude scaling is reversible on affine copies, GMR-DMP is not
+    # docs/method.md, 8.3: amplitude scaling is reversible on affine copies, GMR-DMP is not
     assert on["error_mean"] < off["error_mean"]
     assert len(on["errors"]) == 4
 

@@ -245,7 +245,7 @@ def test_mark_negative_builds_the_informative_negative(collector, factory, store
     assert neg_ids == [row.id]
     np.testing.assert_allclose(negative["times"], t, atol=2e-9)
     np.testing.assert_allclose(negative["positions"], expected, atol=1e-9)
-    # forces are extracted with the planned start and goal (spec 7)
+    # forces are extracted with the planned start and goal (docs/method.md, 7.1)
     np.testing.assert_array_equal(negative["start"], p[0])
     np.testing.assert_array_equal(negative["goal"], p[-1])
 

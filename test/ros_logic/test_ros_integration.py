@@ -18,7 +18,7 @@ rollout's clearance) so that that seed's first plan penetrates it by that depth:
 definition, not a calibration to where the loop works. Seeds ``SEEDS`` and depths were
 declared before measuring.
 
-The collector builds the target loop's negatives (``negative_mode="target"``, spec 7): one
+The collector builds the target loop's negatives (``negative_mode="target"``, method 7.6): one
 negative per task, the lambda = 0 plan displaced by every failure region's integral target, as
 a force-domain bump. The trajectory server plans at its fixed ``negative_weight`` (the node
 wiring has no line search on lambda), so the shape is checked here, after the fact: the final

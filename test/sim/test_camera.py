@@ -47,7 +47,7 @@ def test_camera_model_errors():
 
 def test_rendered_depth_and_pixel_convention(scene):
     """Table pixels back-project to z = 0, and the cap's top face centroid projects where the
-    camera model says (the renderer's pixel convention, sim-notes)."""
+    camera model says (the renderer's pixel convention, docs/ARCHITECTURE.md)."""
     cam = OverheadCamera(scene)
     rgb, depth, model = cam.render()
     assert rgb.shape == (480, 640, 3) and rgb.dtype == np.uint8

@@ -138,5 +138,5 @@ def test_physics_stops_at_first_contact():
         hit = bridge.execute(np.arange(60) * 0.033, across, mode="physics")
         assert not hit.success
         assert hit.executed_path.shape[0] == hit.contacts[0].index + 1 < 60
-        # Position control tracks the plan before the contact (sim-notes: ~0.7 mm).
+        # Position control tracks the plan before the contact (docs/ARCHITECTURE.md).
         assert np.max(np.linalg.norm(free.executed_path - start, axis=1)) < 0.01
