@@ -7,8 +7,9 @@ table inside one cell; its red cap is on top and its red sticker lies flat on th
 face (the shoulder around the cap) in the direction of the bottle's yaw, so that an overhead
 camera sees it unless something covers it.
 
-The scene is rebuilt from scratch for every reproducible run (sim-notes: ``saveState`` /
-``restoreState`` is not bit-exact); the same seed gives bit-identical contacts and poses.
+The scene is rebuilt from scratch for every reproducible run (docs/ARCHITECTURE.md:
+``saveState`` / ``restoreState`` is not bit-exact); the same seed gives bit-identical contacts
+and poses.
 """
 from __future__ import annotations
 
@@ -247,7 +248,7 @@ class GraspScene:
                             for j in range(c.getNumJoints(self.robot))]
         self.link_names = [c.getJointInfo(self.robot, j)[12].decode()
                            for j in range(c.getNumJoints(self.robot))]
-        # pybullet ignores <mimic>: couple the fingers with a gear constraint (sim-notes).
+        # pybullet ignores <mimic>: couple the fingers with a gear constraint (ARCHITECTURE.md).
         gear = c.createConstraint(self.robot, FINGER_JOINTS[0], self.robot, FINGER_JOINTS[1],
                                   jointType=p.JOINT_GEAR, jointAxis=(1, 0, 0),
                                   parentFramePosition=(0, 0, 0), childFramePosition=(0, 0, 0))
