@@ -6,8 +6,9 @@
 | pndmp_perception  | pndmp_core, numpy, scipy, cv2                                   |
 | pndmp_sim_bridge  | pndmp_core, pndmp_perception, numpy, scipy, pybullet,           |
 |                   | matplotlib, cv2                                                 |
-| pndmp_ros         | pndmp_core, pndmp_perception, numpy, scipy; node modules also   |
-|                   | rclpy, ROS message packages and pndmp_sim_bridge                |
+| pndmp_kinematics  | pndmp_core, numpy, scipy                                        |
+| pndmp_ros         | pndmp_core, pndmp_perception, pndmp_kinematics, numpy, scipy;   |
+|                   | node modules also rclpy, ROS message packages, pndmp_sim_bridge |
 | pndmp_experiments | pndmp_core, pndmp_sim_bridge, pndmp_perception, numpy, scipy,   |
 |                   | matplotlib, tqdm, movement_primitives (optional, lazily)        |
 | pndmp_cli         | all of the above (and rosbags, tqdm)                            |
@@ -22,7 +23,7 @@ import sys
 import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-OURS = ("pndmp_core", "pndmp_perception", "pndmp_sim_bridge", "pndmp_ros",
+OURS = ("pndmp_core", "pndmp_perception", "pndmp_sim_bridge", "pndmp_kinematics", "pndmp_ros",
         "pndmp_experiments", "pndmp_cli")
 ROS = {"rclpy", "rcl_interfaces", "builtin_interfaces", "std_msgs", "std_srvs", "nav_msgs",
        "geometry_msgs", "sensor_msgs", "visualization_msgs", "launch", "launch_ros",
@@ -33,7 +34,8 @@ ALLOWED = {
     "pndmp_perception": NUMERIC | {"pndmp_core", "cv2"},
     "pndmp_sim_bridge": NUMERIC | {"pndmp_core", "pndmp_perception", "pybullet",
                                    "pybullet_data", "pybullet_utils", "matplotlib", "cv2"},
-    "pndmp_ros": NUMERIC | {"pndmp_core", "pndmp_perception"},
+    "pndmp_kinematics": NUMERIC | {"pndmp_core"},
+    "pndmp_ros": NUMERIC | {"pndmp_core", "pndmp_perception", "pndmp_kinematics"},
     "pndmp_experiments": NUMERIC | {"pndmp_core", "pndmp_sim_bridge", "pndmp_perception",
                                     "matplotlib", "tqdm", "movement_primitives"},
     "pndmp_cli": NUMERIC | set(OURS) | {"rosbags", "tqdm", "matplotlib"},
