@@ -78,8 +78,17 @@ def urdf_text(joints, name="test_robot", extra_links=()):
     return "\n".join(parts)
 
 
+def _unit(*v):
+    v = np.array(v, float)
+    return tuple(v / np.linalg.norm(v))
+
+
 def mixed_joints():
-    """A 6-joint chain with every joint kind and skewed axes and origins (and a side branch)."""
+    """A 6-joint chain with every joint kind and skewed axes and origins (and a side branch).
+
+    The axes are unit vectors, as the URDF specification asks: PyBullet scales a prismatic
+    joint's motion by the length of a longer axis (pinocchio and this package normalise it).
+    """
     return [
         dict(name="j_fixed0", type="fixed", parent="base", child="plate",
              xyz=(0.1, -0.05, 0.2), rpy=(0.3, -0.2, 0.5)),
@@ -88,9 +97,9 @@ def mixed_joints():
         dict(name="j2", type="revolute", parent="l1", child="l2", xyz=(0.05, 0.0, 0.3),
              rpy=(1.2, 0.1, -0.3), axis=(0, 1, 0), lower=-1.5, upper=1.5),
         dict(name="j3", type="prismatic", parent="l2", child="l3", xyz=(0.0, 0.2, 0.0),
-             rpy=(0.0, 0.5, 0.0), axis=(1, 1, 0), lower=-0.1, upper=0.3),
+             rpy=(0.0, 0.5, 0.0), axis=_unit(1, 1, 0), lower=-0.1, upper=0.3),
         dict(name="j4", type="continuous", parent="l3", child="l4", xyz=(0.1, 0.0, 0.05),
-             rpy=(0.0, 0.0, 0.0), axis=(0.3, -0.5, 0.8)),
+             rpy=(0.0, 0.0, 0.0), axis=_unit(0.3, -0.5, 0.8)),
         dict(name="j_fixed1", type="fixed", parent="l4", child="l5", xyz=(0.0, 0.0, 0.12),
              rpy=(3.0, 0.0, 1.0)),
         dict(name="j5", type="revolute", parent="l5", child="l6", xyz=(0.02, 0.03, 0.04),
