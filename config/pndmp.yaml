@@ -73,6 +73,9 @@
     bottle_cell: -1
     # paths with more poses are refused [poses]
     max_poses: 10000
+    # unmodelled static boxes, 'hx hy hz x y z' per box (half extents, centre in the world
+    # frame), boxes separated by ';'; empty means none; changeable at run time [m]
+    obstacles: ""
 
 /**/bottle_detector:
   ros__parameters:

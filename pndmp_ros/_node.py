@@ -29,6 +29,8 @@ from .qos import PROFILES
 
 __all__ = ["CoreNode", "RclpyMessageFactory", "rclpy_factory", "message_type", "spin_node"]
 
+SPIN_POLL = 0.25    # s: the spin loop looks for a recorded signal at least this often
+
 
 def message_type(name):
     """Return the rclpy class of ``"pkg/msg/Name"``, ``"pkg/srv/Name"`` or ``..._Request``.
@@ -283,13 +285,16 @@ def spin_node(node_class, make_executor, args=None) -> int:
 
     ``rclpy.init`` with rclpy's default signal handling (``SignalHandlerOptions.ALL`` for the
     default context): its SIGINT and SIGTERM handlers shut the context down, which wakes the
-    executor, and ``spin`` then returns or raises ``ExternalShutdownException``. Before that,
-    Python's own SIGINT handler is set to ``SIG_IGN``: rclpy's handler chains to the handler it
-    found at ``init``, and with an ignored one a SIGINT only shuts ROS down and never raises
-    ``KeyboardInterrupt`` in the middle of a callback or of the clean-up. Ctrl-C on
+    executor. Before that, Python's own SIGINT handler is replaced by one that only records
+    the signal: rclpy's handler chains to the handler it found at ``init``, so a SIGINT never
+    raises ``KeyboardInterrupt`` in the middle of a callback or of the clean-up, and the spin
+    loop (``spin_once`` with a :data:`SPIN_POLL` timeout) ends at the next turn even when
+    rclpy's own wake-up is lost: over the wheels' Fast DDS, 2 of 5 four-node runs of ``pndmp
+    demo ros`` left the trajectory server spinning, idle, after rclpy's handler had run
+    (py-spy: in ``wait_for_ready_callbacks``), and the recorded signal ends it. Ctrl-C on
     ``ros2 launch`` reaches a node twice (the terminal's SIGINT to the process group, then
-    launch's), and the second one is then harmless too; SIGINT stays ignored until the process
-    exits (``ros2 launch`` and ``ros2 run`` suppress repeated SIGINTs the same way).
+    launch's), and the second one is then harmless too (``ros2 launch`` and ``ros2 run``
+    suppress repeated SIGINTs the same way).
 
     Builds the node and the executor (``make_executor()``, after ``init``: an executor needs a
     valid context) and spins; then shuts the executor down, destroys the node (the nodes close
@@ -307,7 +312,12 @@ def spin_node(node_class, make_executor, args=None) -> int:
     int
         The exit code, 0.
     """
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    stop = []
+
+    def on_signal(signum, frame):        # runs in the main thread, between two spin_once
+        stop.append(signum)
+
+    signal.signal(signal.SIGINT, on_signal)
     rclpy.init(args=args)
     node = executor = None
     try:
@@ -315,7 +325,8 @@ def spin_node(node_class, make_executor, args=None) -> int:
         executor = make_executor()
         executor.add_node(node)
         gc.freeze()
-        executor.spin()
+        while not stop and rclpy.ok():
+            executor.spin_once(timeout_sec=SPIN_POLL)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception:
@@ -323,9 +334,13 @@ def spin_node(node_class, make_executor, args=None) -> int:
             raise       # a real error while starting: its traceback is wanted
         # else: the context was shut down (a signal) under the node's set-up
     finally:
+        # from here on a SIGINT is ignored (Python would restore the default handler while it
+        # exits, and a second Ctrl-C would then kill the process with -2)
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
         if executor is not None:
             executor.shutdown()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
     return 0

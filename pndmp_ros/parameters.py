@@ -113,6 +113,10 @@ PARAMETERS = {
         ParamSpec("bottle_cell", -1, "grid cell 0-8 of the bottle; -1 means the seed's",
                   "cell", -1, 8),
         _MAX_POSES,
+        ParamSpec("obstacles", "", "unmodelled static boxes, 'hx hy hz x y z' per box (half "
+                                   "extents, centre in the world frame), boxes separated by "
+                                   "';'; empty means none; changeable at run time", "m",
+                  read_only=False),
     ),
     "bottle_detector": (
         ParamSpec("world_frame", "world", "frame of bottle_pose"),

@@ -228,14 +228,7 @@ class GraspScene:
                                      baseVisualShapeIndex=vis)
 
         self.obstacle_ids = []
-        for half_ext, center in obstacles:
-            self.obstacle_ids.append(c.createMultiBody(
-                baseMass=0,
-                baseCollisionShapeIndex=c.createCollisionShape(p.GEOM_BOX,
-                                                               halfExtents=half_ext),
-                baseVisualShapeIndex=c.createVisualShape(p.GEOM_BOX, halfExtents=half_ext,
-                                                         rgbaColor=(0.3, 0.3, 0.8, 1)),
-                basePosition=center))
+        self.set_obstacles(obstacles)
 
         # Robot.
         self.robot = c.loadURDF("franka_panda/panda.urdf", basePosition=(0, 0, 0),
@@ -313,6 +306,43 @@ class GraspScene:
         self.bottle_pose = (np.array([xy[0], xy[1], 0.0]), yaw)
 
     # ----------------------------------------------------------------------------- state
+    def set_obstacles(self, obstacles):
+        """Replace the unmodelled obstacles by static boxes ``(half_extents, center)`` (m).
+
+        Parameters
+        ----------
+        obstacles : sequence of (half_extents (3,), center (3,))
+            Half extents must be positive; an empty sequence removes every obstacle.
+
+        Returns
+        -------
+        list of int
+            The new bodies' ids (also :attr:`obstacle_ids`).
+        """
+        boxes = []
+        for k, (half_ext, center) in enumerate(obstacles):
+            half_ext = np.asarray(half_ext, dtype=float)
+            center = np.asarray(center, dtype=float)
+            if half_ext.shape != (3,) or center.shape != (3,):
+                raise ValueError(f"obstacle {k}: half extents and centre must have shape (3,), "
+                                 f"got {half_ext.shape} and {center.shape}.")
+            if not (np.all(half_ext > 0) and np.all(np.isfinite(half_ext))
+                    and np.all(np.isfinite(center))):
+                raise ValueError(f"obstacle {k}: half extents must be positive and finite, "
+                                 f"the centre finite, got {half_ext} and {center}.")
+            boxes.append((half_ext, center))
+        c, p = self.client, self._p
+        for body in self.obstacle_ids:
+            c.removeBody(body)
+        self.obstacle_ids = [c.createMultiBody(
+            baseMass=0,
+            baseCollisionShapeIndex=c.createCollisionShape(p.GEOM_BOX,
+                                                           halfExtents=tuple(half_ext)),
+            baseVisualShapeIndex=c.createVisualShape(p.GEOM_BOX, halfExtents=tuple(half_ext),
+                                                     rgbaColor=(0.3, 0.3, 0.8, 1)),
+            basePosition=tuple(center)) for half_ext, center in boxes]
+        return self.obstacle_ids
+
     def reset_robot(self, arm=REST_POSE, fingers=FINGER_OPEN):
         """Put the arm at ``arm`` (7 joint angles, rad) and the fingers at ``fingers`` (m)."""
         c = self.client

@@ -16,7 +16,7 @@ from ._scene import GraspScene
 
 __all__ = ["PILLAR_HALF", "PILLAR_HEIGHT", "PILLAR_SPAN", "PILLAR_Y0", "PILLAR_Z",
            "pillar_arcs", "pillar_task", "pillar_scene", "place_pillar", "calibrate_pillar",
-           "pillar_executor"]
+           "pillar_executor", "plot_pillar_runs"]
 
 PILLAR_HEIGHT = 0.14      # m above the cap: where the motion starts
 PILLAR_SPAN = 0.30        # m travelled in -x
@@ -149,3 +149,56 @@ def pillar_executor(scene, *, push=0.5, window=30):
     """
     return PandaExecutor(SimBridgeCore(scene), prepare=lambda br, plan: scene.reset_robot(),
                          push=push, window=window, min_push=0.0)
+
+
+def plot_pillar_runs(path, demos, plans, collided, center, title=None):
+    """Top and side views of a pillar run: demonstrations, each plan, the pillar; a PNG.
+
+    Parameters
+    ----------
+    path : path-like
+        The PNG to write.
+    demos : list of (times (n,), positions (n, 3))
+    plans : list of ndarray of shape (m, 3)
+        Each cycle's plan, world m.
+    collided : list of bool
+        Whether each plan's rollout collided (red) or not (green).
+    center : array-like of shape (3,)
+        The pillar's centre (half extents :data:`PILLAR_HALF`).
+    title : str, optional
+
+    Returns
+    -------
+    str
+        ``path``. Raises ImportError without matplotlib.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Rectangle
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
+    for ax, (i, j), names in ((axes[0], (0, 1), ("x", "y")), (axes[1], (0, 2), ("x", "z"))):
+        for k, (_, p) in enumerate(demos):
+            ax.plot(p[:, i], p[:, j], color="0.6", lw=1,
+                    label="demonstrations" if k == 0 else None)
+        for k, (plan, hit) in enumerate(zip(plans, collided)):
+            ax.plot(plan[:, i], plan[:, j], color="tab:red" if hit else "tab:green", lw=2,
+                    alpha=0.4 + 0.6 * (k + 1) / len(plans),
+                    label=f"plan {k + 1} ({'collided' if hit else 'clear'})")
+        ax.add_patch(Rectangle((center[i] - PILLAR_HALF[i], center[j] - PILLAR_HALF[j]),
+                               2 * PILLAR_HALF[i], 2 * PILLAR_HALF[j], color="tab:blue",
+                               alpha=0.3, label="pillar (unmodelled)"))
+        ax.set_xlabel(f"{names[0]} [m]")
+        ax.set_ylabel(f"{names[1]} [m]")
+        ax.set_aspect("equal", adjustable="datalim")
+    axes[0].set_title("top view")
+    axes[1].set_title("side view")
+    axes[1].legend(fontsize=8, loc="best")
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return str(path)

@@ -20,11 +20,43 @@ import numpy as np
 from .. import conversions as cv
 from ..validation import BadInput, check_path
 
-__all__ = ["SimBridgeNodeCore"]
+__all__ = ["SimBridgeNodeCore", "parse_obstacles"]
 
 _log = logging.getLogger(__name__)
 
 DEFAULT_STEP = 0.01   # s between poses of a path sent without stamps
+
+
+def parse_obstacles(text):
+    """Parse the ``obstacles`` parameter: ``"hx hy hz x y z; ..."`` -> boxes (m).
+
+    Each box is six numbers, its half extents then its centre in the world frame, metres;
+    boxes are separated by ``;``; an empty text means no obstacle.
+
+    Returns
+    -------
+    list of (half_extents (3,), center (3,))
+
+    Raises
+    ------
+    ValueError
+        A box that is not six numbers, or has a half extent that is not positive.
+    """
+    boxes = []
+    for k, part in enumerate(p for p in str(text).split(";") if p.strip()):
+        try:
+            values = [float(v) for v in part.replace(",", " ").split()]
+        except ValueError:
+            raise ValueError(f"obstacle {k} ({part.strip()!r}): expected six numbers "
+                             "'hx hy hz x y z' (m).") from None
+        if len(values) != 6 or not np.all(np.isfinite(values)):
+            raise ValueError(f"obstacle {k} ({part.strip()!r}): expected six finite numbers "
+                             f"'hx hy hz x y z' (m), got {len(values)}.")
+        if min(values[:3]) <= 0:
+            raise ValueError(f"obstacle {k}: half extents must be positive, got "
+                             f"{values[:3]}.")
+        boxes.append((np.array(values[:3]), np.array(values[3:])))
+    return boxes
 
 
 class SimBridgeNodeCore:
@@ -62,11 +94,17 @@ class SimBridgeNodeCore:
         self.n_rollouts = 0
 
     def execute(self, path):
-        """Play a :class:`PathArrays`; returns the Outcome, or raises :class:`BadInput`."""
+        """Play a :class:`PathArrays` from the rest pose; returns the Outcome.
+
+        Every rollout starts with the arm at its rest pose (as a controller that first moves
+        the arm to the plan's start would leave it), so that the same plan gives the same
+        rollout whatever was executed before. Raises :class:`BadInput` for a bad path.
+        """
         times, positions = check_path(path, expected_frame=self.frame_id,
                                       max_poses=self.max_poses, name="execute")
         if times is None:
             times = np.arange(len(positions)) * DEFAULT_STEP
+        self.bridge.scene.reset_robot()
         return self.bridge.execute(times, positions, mode=self.mode)
 
     def on_execute(self, msg):

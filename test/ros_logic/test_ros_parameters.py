@@ -51,8 +51,9 @@ def test_defaults_are_inside_their_ranges_and_numbers_have_units():
             if _is_number(s.default):
                 assert s.unit, (node, s.name)
     assert describe("trajectory_server")["negative_weight"].read_only is False
+    assert describe("sim_bridge")["obstacles"].read_only is False
     assert all(s.read_only for n, specs in PARAMETERS.items() for s in specs
-               if s.name != "negative_weight")
+               if s.name not in ("negative_weight", "obstacles"))
 
 
 class _Msg:
