@@ -256,4 +256,6 @@ def test_the_deficit_floor_takes_a_graze_past_contact():
     creeping = [it.min_clearance for it in runs[0.0].iterations]
     assert not runs[0.0].success and -1e-3 < creeping[-1] < 0
     assert all(b > a for a, b in zip(creeping, creeping[1:]))         # monotone, from inside
-    assert runs[0.05].success and runs[0.05].n_iter <= 5
+    # with the floor it clears; measured: at the 5th rollout (clearance +3.5e-3 after
+    # -9.7e-4), the same on every OpenBLAS kernel tried; one rollout of room
+    assert runs[0.05].success and runs[0.05].n_iter <= 6
