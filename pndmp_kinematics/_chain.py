@@ -405,11 +405,28 @@ class KinematicChain:
         return np.clip(self._check_q(q), self.lower, self.upper)
 
     def random_configurations(self, n, random_state=None, margin=0.0):
-        """``n`` joint vectors drawn uniformly within the limits (continuous joints in
-        [-pi, pi]), ``margin`` (rad or m) inside each limit; shape (n, n_joints)."""
+        """Joint vectors drawn uniformly within the limits.
+
+        Parameters
+        ----------
+        n : int
+        random_state : None, int or numpy Generator
+        margin : float, default=0.0
+            Distance kept from every limit, rad (or m); continuous joints are drawn in
+            [-pi + margin, pi - margin].
+
+        Returns
+        -------
+        ndarray of shape (n, n_joints)
+        """
         rng = check_random_state(random_state)
         lo = np.where(np.isfinite(self.lower), self.lower, -math.pi) + margin
         hi = np.where(np.isfinite(self.upper), self.upper, math.pi) - margin
+        if np.any(hi < lo):
+            k = int(np.argmax(hi < lo))
+            raise ValueError(f"margin must be at most half of every joint's range, got {margin} "
+                             f"for '{self.joint_names[k]}' of range "
+                             f"[{self.lower[k]}, {self.upper[k]}].")
         return rng.uniform(lo, hi, size=(int(n), self._n))
 
     def inverse_path(self, positions, orientations, initial, **kwargs):
