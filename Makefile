@@ -57,10 +57,15 @@ fuzz: venv
 	    -n $(TEST_WORKERS) --dist loadfile -m hypothesis test
 
 # the paper's headline experiment in simulation (detect, plan, DAgger until the bottle is
-# moved without a collision), then the letters demo; --force: `make demo` may be re-run
+# moved without a collision), the letters demo, then the ROS nodes over DDS (pndmp demo ros);
+# --force: `make demo` may be re-run
 demo: venv
 	$(VENV)/bin/pndmp demo grasp --out $(OUT)/demo/grasp --force
 	$(VENV)/bin/pndmp demo letters --out $(OUT)/demo/letters --force
+	# the ROS system: four nodes over loopback DDS (skipped, with the reason, without rclpy)
+	@if $(PY) -c "import rclpy" 2>/dev/null; then \
+	    $(VENV)/bin/pndmp demo ros --out $(OUT)/demo/ros --force; \
+	else echo "make demo: pndmp demo ros skipped: rclpy is not installed ($(ROS_NOTE))"; fi
 
 bench: venv
 	$(PY) -m pip install --quiet $(PIP_CONSTRAINTS) -e ".[$(EXTRAS)$(ROS_EXTRAS),bench]"

@@ -43,11 +43,13 @@ import numpy as np
 from pndmp_core.model_io import dumps_model
 from pndmp_core.pndmp import PNDMP
 from pndmp_ros._logic import TrajectoryServerCore
+from pndmp_ros.dds import use_loopback
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 START = np.array([0.4, -0.2, 0.3])
 GOAL = np.array([0.5, 0.2, 0.2])
+BENCH_DOMAIN = 58  # ROS_DOMAIN_ID of the benchmark when the caller set none (loopback)
 SEED = 0
 BLOCK = 25          # samples of one measure in a row (see ros_table)
 
@@ -280,8 +282,14 @@ def ros_table(model, model_path, args):
         server_rc = _stop(server)
 
     floor_p50 = _stats(floor)[0]
+    from rclpy.utilities import get_rmw_implementation_identifier
+
+    from ._node import rclpy_factory
+
     print(f"plan service, {args.n} requests, {min(sizes)}-{max(sizes)} poses per plan "
-          f"({len(data)} bytes CDR), loopback DDS ({os.environ.get('RMW_IMPLEMENTATION', '')})")
+          f"({len(data)} bytes CDR), loopback DDS ({get_rmw_implementation_identifier()}, "
+          f"ROS_DOMAIN_ID {os.environ.get('ROS_DOMAIN_ID')}); Path built by "
+          f"{'slots' if rclpy_factory().builds_by_slots else 'properties'}")
     print(f"{'measure':<38} | {'p50 ms':>7} | {'p99 ms':>7} | {'max ms':>7} | "
           f"{'p50 / floor':>11}")
     print("-" * 82)
@@ -331,6 +339,9 @@ def main(argv=None):
         build_parser().error(f"unrecognized arguments: {' '.join(ros_args)}")
     if args.prebuilt_server:
         return prebuilt_server(*args.prebuilt_server)
+    if os.environ.get("ROS_DOMAIN_ID") is None or "FASTRTPS_DEFAULT_PROFILES_FILE" not in \
+            os.environ:
+        use_loopback(BENCH_DOMAIN)      # the server and prebuilt processes inherit it
     print(f"load average (1, 5, 15 min): {' '.join(f'{v:.2f}' for v in os.getloadavg())}; "
           f"seed {SEED}")
     model = PNDMP(n_components=4, negative_weight=0.0, random_state=SEED).fit(_demos())

@@ -172,7 +172,8 @@ def ros_demo(out_dir=None, *, seed=0, depth=0.008, max_cycles=6, namespace="pndm
                                       [p.positions for p in plans],
                                       [r.collided for r in rollouts], center,
                                       title="pndmp demo ros: plans over DDS until the "
-                                            "rollout clears the pillar")
+                                            "rollout clears the pillar (paths: the grasp "
+                                            "target; the open hand reaches ~10 cm to -y)")
             say(f"figure: {figure}")
         except ImportError as exc:              # matplotlib is the plot extra
             say(f"no figure ({exc})")

@@ -139,3 +139,14 @@ def test_dagger_log_is_quiet_only_during_a_demo(verbose, expected):
     with demo._one_line_per_iteration(verbose):
         assert logger.level == (expected or before)
     assert logger.level == before
+
+
+def test_demo_ros_without_rclpy_says_how_to_get_it(run_cli, tmp_path, monkeypatch):
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name == "rclpy" else real(name, *a))
+    code, out, err = run_cli("demo", "ros", "--out", tmp_path / "ros")
+    assert code != 0
+    assert "pndmp demo ros needs rclpy: install the ros extra" in err
