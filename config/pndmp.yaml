@@ -5,7 +5,7 @@
 
 /**/trajectory_server:
   ros__parameters:
-    # lambda at request time (spec 6): how strongly plans avoid the negatives; applied through the lambda path, no retraining; changeable at run time [dimensionless]
+    # lambda at request time (docs/method.md, section 6): how strongly plans avoid the negatives; applied through the lambda path, no retraining; changeable at run time [dimensionless]
     negative_weight: 0.5
     # plan duration; 0 means the model's (mean of its positives) [s]
     duration: 0.0
@@ -38,7 +38,7 @@
     negative_push: 0.5
     # informative negative: half-width of the smooth window around a contact [samples]
     negative_window: 30
-    # how a failed rollout becomes a training negative: target (the converging loop of spec 7, the default) or informative (the rollout pushed into the obstacle)
+    # how a failed rollout becomes a training negative: target (the converging loop of docs/method.md, section 7; the default) or informative (the rollout pushed into the obstacle)
     negative_mode: "target"
     # target loop: displacement as a fraction of the deepest contact's depth [fraction]
     target_push: 1.2

@@ -49,7 +49,7 @@ _MAX_POSES = ParamSpec("max_poses", 10000, "paths with more poses are refused", 
 PARAMETERS = {
     "trajectory_server": (
         ParamSpec("negative_weight", 0.5,
-                  "lambda at request time (spec 6): how strongly plans avoid the negatives; "
+                  "lambda at request time (docs/method.md, section 6): how strongly plans avoid the negatives; "
                   "applied through the lambda path, no retraining; changeable at run time",
                   "dimensionless", 0.0, 2.0, read_only=False),
         ParamSpec("duration", 0.0, "plan duration; 0 means the model's (mean of its "
@@ -80,9 +80,10 @@ PARAMETERS = {
         ParamSpec("negative_window", 30, "informative negative: half-width of the smooth "
                                          "window around a contact", "samples", 1, 100000),
         ParamSpec("negative_mode", "target", "how a failed rollout becomes a training "
-                                             "negative: target (the converging loop of spec "
-                                             "7, the default) or informative (the rollout "
-                                             "pushed into the obstacle)"),
+                                             "negative: target (the converging loop of "
+                                             "docs/method.md, section 7; the default) or "
+                                             "informative (the rollout pushed into the "
+                                             "obstacle)"),
         ParamSpec("target_push", 1.2, "target loop: displacement as a fraction of the "
                                       "deepest contact's depth", "fraction", 0.0, 100.0),
         ParamSpec("target_gain", 0.6, "target loop: integral gain of the target per failure "
