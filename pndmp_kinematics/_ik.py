@@ -11,9 +11,11 @@ joint limits; a joint held at its limit by the clip leaves the next step's Jacob
 joints take up its part).
 
 A path is solved in two passes. The sequential pass walks the waypoints from the given current
-joint state: each waypoint starts from the previous waypoint's answer, takes steps until it is
-within ``predict_tolerance`` times the tolerances (one step on a smooth path), and hands its
-answer on. The polishing pass then runs the same steps on every waypoint still outside the
+joint state: each waypoint starts from the previous waypoint's answer and takes steps until it
+is within ``predict_tolerance`` times the tolerances (one step on a smooth path), reusing the
+damped pseudo-inverse of an earlier waypoint while its steps land there (the chord method;
+refreshed at the current joints when a step falls short or a joint reaches a limit). The
+polishing pass then runs full steps (a fresh Jacobian each) on every waypoint still outside the
 tolerances, all of them at once (one batched step per iteration), until every waypoint is in
 or ``max_iter`` steps were taken on it. Each waypoint's answer thus descends from its
 predecessor's: the joint path stays on one branch of the redundant arm's solutions.
@@ -167,16 +169,20 @@ class _Solver:
     def sequential(self, q, positions, R_target, loose_p, loose_r, max_iter, Q, n_iter):
         """The sequential pass (one waypoint after the other; fills Q and n_iter).
 
-        The same step as :meth:`step` for one joint vector, written for its size: LAPACK's
-        Cholesky solve (``dposv``) and float arithmetic where numpy's per-call cost would
-        dominate. One forward kinematics per step: a waypoint accepted at ``q`` hands the
-        same frames to the next.
+        The step of :meth:`step` for one joint vector, with the damped pseudo-inverse
+        ``J^T (J J^T + lambda^2 I)^-1`` kept from waypoint to waypoint while its steps land
+        within the loose tolerances (the chord method: the Jacobian moves little between
+        neighbouring waypoints); a step that does not, or a joint reaching a limit, refreshes
+        it at the current joints. Each waypoint thus costs one forward kinematics and one
+        matrix-vector product; the polishing pass takes every waypoint the rest of the way
+        with fresh Jacobians.
         """
         chain, lower, upper = self.chain, self.lower, self.upper
         loose_p2, loose_r2 = loose_p * loose_p, loose_r * loose_r
         damping2, max_step = self.damping2, self.max_step
         held = None
-        frames, tip = chain._frames(q)
+        pinv = None
+        tip = chain._tip_pose(q)
         e = np.empty(6)
         for k in range(positions.shape[0]):
             p_k, R_k = positions[k], R_target[k]
@@ -188,12 +194,15 @@ class _Solver:
                 err_p, err_r = ex * ex + ey * ey + ez * ez, rx * rx + ry * ry + rz * rz
                 if (err_p <= loose_p2 and err_r <= loose_r2) or steps >= max_iter:
                     break
-                J = chain._jacobian_one(frames, tip)
-                if held is not None:
-                    J[:, held] = 0.0
-                A = J.dot(J.T)
-                A.flat[::7] += damping2 + err_p + err_r
-                dq = J.T.dot(lapack.dposv(A, e)[1])
+                if pinv is None or steps:        # none yet, or its last step fell short
+                    frames, tip = chain._frames(q)
+                    J = chain._jacobian_one(frames, tip)
+                    if held is not None:
+                        J[:, held] = 0.0
+                    A = J.dot(J.T)
+                    A.flat[::7] += damping2 + err_p + err_r
+                    pinv = lapack.dposv(A, J)[1].T        # J^T A^-1, (n_joints, 6)
+                dq = pinv.dot(e)
                 big = max(dq.max(), -dq.min())
                 if big > max_step:
                     dq *= max_step / big
@@ -201,10 +210,10 @@ class _Solver:
                 out = (q < lower) | (q > upper)
                 if out.any():
                     q = np.minimum(np.maximum(q, lower), upper)
-                    held = out
-                else:
-                    held = None
-                frames, tip = chain._frames(q)
+                    held, pinv = out, None
+                elif held is not None:
+                    held, pinv = None, None
+                tip = chain._tip_pose(q)
                 steps += 1
             Q[k] = q
             n_iter[k] = steps
