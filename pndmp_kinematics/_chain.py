@@ -22,6 +22,13 @@ from ._urdf import CHAIN_TYPES, URDFError, parse_urdf
 __all__ = ["KinematicChain"]
 
 
+#: eps_abc as (bc, a): (z r^T).ravel() @ _LEVI_CIVITA = z x r
+_LEVI_CIVITA = np.zeros((3, 3, 3))
+_LEVI_CIVITA[1, 2, 0] = _LEVI_CIVITA[2, 0, 1] = _LEVI_CIVITA[0, 1, 2] = 1.0
+_LEVI_CIVITA[2, 1, 0] = _LEVI_CIVITA[0, 2, 1] = _LEVI_CIVITA[1, 0, 2] = -1.0
+_LEVI_CIVITA = _LEVI_CIVITA.reshape(9, 3)
+
+
 def _turn_z_to(axis):
     """A rotation (4, 4, homogeneous) that takes e_z to the unit vector ``axis``."""
     Q = np.eye(4)
@@ -281,19 +288,18 @@ class KinematicChain:
         return J
 
     def _jacobian_one(self, frames, tip):
-        """:meth:`_jacobian` of one configuration (frames (n, 4, 4), tip (4, 4))."""
-        zx, zy, zz = frames[:, :3, 2].T
-        rx, ry, rz = (tip[:3, 3] - frames[:, :3, 3]).T
-        J = np.empty((6, self._n))
-        J[0] = zy * rz - zz * ry
-        J[1] = zz * rx - zx * rz
-        J[2] = zx * ry - zy * rx
-        J[3], J[4], J[5] = zx, zy, zz
+        """:meth:`_jacobian` of one configuration (frames (n, 4, 4), tip (4, 4)).
+
+        The cross products ``z_i x r_i`` of all joints as one product: the outer products
+        ``z_i r_i^T`` (n, 9) contracted with the Levi-Civita symbol (9, 3).
+        """
+        z = frames[:, :3, 2]
+        r = tip[:3, 3] - frames[:, :3, 3]
+        lin = (z[:, :, None] * r[:, None, :]).reshape(self._n, 9).dot(_LEVI_CIVITA)
         if self._any_prismatic:
-            pri = self._prismatic > 0
-            J[:3, pri] = J[3:, pri]
-            J[3:, pri] = 0.0
-        return J
+            rev, pri = self._revolute[:, None], self._prismatic[:, None]
+            lin, z = lin * rev + z * pri, z * rev
+        return np.concatenate((lin, z), axis=1).T
 
     # --- public -----------------------------------------------------------------------------
     def forward_matrix(self, q):
