@@ -68,6 +68,9 @@ class KinematicChain:
         ``inf`` where the URDF gives none.
     joints : tuple of Joint
         Every URDF joint from base to tip, fixed ones included.
+
+    The constructor takes the parsed tree (``_urdf.parse_urdf``) and the same arguments as
+    :meth:`from_urdf`, which is the way to build one.
     """
 
     def __init__(self, tree, base_link, tip_link, joint_names=None):

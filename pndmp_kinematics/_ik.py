@@ -281,6 +281,9 @@ def solve_path(chain, positions, orientations, initial, *, times=None,
     ValueError, TypeError
         Malformed inputs (shapes, non-finite values, zero quaternions, unordered times).
     """
+    if chain.n_joints == 0:
+        raise ValueError(f"the chain from '{chain.base_link}' to '{chain.tip_link}' has no "
+                         "movable joint: there is nothing to solve.")
     positions, orientations = _check_poses(positions, orientations)
     n = positions.shape[0]
     for value, name in ((position_tolerance, "position_tolerance"),

@@ -122,6 +122,23 @@ def test_joint_state_as_initial(panda):
         panda.inverse_path(P, Ori, (names[:-1], positions[:-1]))
 
 
+def test_joint_order_of_the_chain_is_kept(panda_urdf, panda):
+    rev = KinematicChain.from_urdf(panda_urdf, "panda_link0", "panda_grasptarget",
+                                   joint_names=panda.joint_names[::-1])
+    P, Ori, t = reach_path(panda, n=40)
+    a = panda.inverse_path(P, Ori, REST, times=t)
+    b = rev.inverse_path(P, Ori, REST[::-1], times=t)
+    assert b.joint_names == panda.joint_names[::-1]
+    np.testing.assert_allclose(b.positions, a.positions[:, ::-1], atol=1e-12)
+    np.testing.assert_allclose(b.velocities, a.velocities[:, ::-1], atol=1e-9)
+
+
+def test_a_chain_without_joints_has_nothing_to_solve(panda_urdf):
+    chain = KinematicChain.from_urdf(panda_urdf, "panda_hand", "panda_grasptarget")
+    with pytest.raises(ValueError, match="no movable joint"):
+        chain.inverse_path(np.zeros((1, 3)), [0, 0, 0, 1.0], np.zeros(0))
+
+
 def test_unreachable_waypoint_is_named(panda):
     P, Ori, _ = reach_path(panda)
     P[120:130, 0] += 1.0                   # 1 m further out: beyond the Panda's reach
