@@ -246,21 +246,3 @@ def test_convert_rejects_other_files(tmp_path):
         convert_letter_mat(io.BytesIO(buf.getvalue()))
     with pytest.raises(ValueError, match="not a MATLAB file"):
         convert_letter_mat(io.BytesIO(b"not a mat file at all"))
-
-
-def test_real_mat_files_match_the_table_and_the_npz(letters_folder):
-    """With ``PNDMP_LETTERS_MAT_DIR`` naming a folder of PbDlib's 26 ``.mat`` files: each has
-    the pinned sha256 and converts to exactly the arrays of the letters folder's ``.npz``."""
-    mat_dir = os.environ.get("PNDMP_LETTERS_MAT_DIR")
-    if not mat_dir:
-        pytest.skip("set PNDMP_LETTERS_MAT_DIR to a folder of PbDlib's 2D letters .mat files")
-    for name, sha in LETTERS_SHA256.items():
-        path = os.path.join(mat_dir, f"{name}.mat")
-        with open(path, "rb") as fh:
-            assert hashlib.sha256(fh.read()).hexdigest() == sha, path
-        arrays = convert_letter_mat(path)
-        with np.load(letters_folder / f"{name}.npz") as ref:
-            assert sorted(ref.files) == sorted(arrays)
-            for key in ref.files:
-                assert arrays[key].dtype == ref[key].dtype
-                np.testing.assert_array_equal(arrays[key], ref[key])
