@@ -18,10 +18,15 @@ from pndmp_core.datasets import letters_dir
 from pndmp_core.datasets._download import LETTERS_SHA256, convert_letter_mat
 
 
-def main(argv=None):
+def build_parser():
+    """The command line: ``--mat-dir``."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--mat-dir", required=True, help="folder of the 26 <L>.mat files")
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
     folder = letters_dir(download_if_missing=False)
     bad = 0
     print(f"{'letter':<6} | {'sha256':<8} | {'arrays equal':<12}")
