@@ -257,7 +257,8 @@ def main(argv=None):
     row("FK one call: 4x4 pose", per[0], per[3], unit="us")
     row("FK one call: position + quaternion", per[1], per[4], per[2], unit="us")
     batch = best_of(R, lambda: chain.forward(Q))[0] / len(Q) * 1e6
-    row(f"FK {len(Q)} configurations at once, per configuration", batch, per[4], unit="us")
+    row(f"FK {len(Q)} configurations at once, per configuration (pinocchio: 4x4 per call)",
+        batch, per[3], unit="us")
     jac = best_of(R, lambda: [chain.jacobian(q) for q in Q],
                   *([lambda: [pin_arm.jacobian(q) for q in Q]] if pin_arm else []))
     row("Jacobian one call", jac[0] / len(Q) * 1e6,
@@ -329,7 +330,7 @@ def main(argv=None):
           + (f" ({len(pin_dists)} packages: {', '.join(pin_dists)})" if pin_dists else ""))
     print("# PyBullet: FK = resetJointState x 7 + getLinkState; IK = the sim bridge's "
           "solve_path_ik (one run)")
-    widths = (62, 16, 10, 7, 9, 8, 8)
+    widths = (74, 16, 10, 8, 9, 8, 8)
     head = ("quantity", "pndmp_kinematics", "pinocchio", "ratio", "PyBullet", "unit", "target")
     print("| " + " | ".join(f"{h:<{w}}" for h, w in zip(head, widths)) + " |")
     print("|" + "|".join("-" * (w + 2) for w in widths) + "|")
