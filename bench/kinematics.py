@@ -257,7 +257,7 @@ def main(argv=None):
     row("FK one call: 4x4 pose", per[0], per[3], unit="us")
     row("FK one call: position + quaternion", per[1], per[4], per[2], unit="us")
     batch = best_of(R, lambda: chain.forward(Q))[0] / len(Q) * 1e6
-    row(f"FK {len(Q)} configurations at once, per configuration (pinocchio: 4x4 per call)",
+    row(f"FK {len(Q)} configurations at once, per config (pinocchio: 4x4 per call)",
         batch, per[3], unit="us")
     jac = best_of(R, lambda: [chain.jacobian(q) for q in Q],
                   *([lambda: [pin_arm.jacobian(q) for q in Q]] if pin_arm else []))
