@@ -49,8 +49,9 @@ _MAX_POSES = ParamSpec("max_poses", 10000, "paths with more poses are refused", 
 PARAMETERS = {
     "trajectory_server": (
         ParamSpec("negative_weight", 0.5,
-                  "lambda at request time (docs/method.md, section 6): how strongly plans avoid the negatives; "
-                  "applied through the lambda path, no retraining; changeable at run time",
+                  "lambda at request time (docs/method.md, section 6): how strongly plans "
+                  "avoid the negatives; applied through the lambda path, no retraining; "
+                  "changeable at run time",
                   "dimensionless", 0.0, 2.0, read_only=False),
         ParamSpec("duration", 0.0, "plan duration; 0 means the model's (mean of its "
                                    "positives)", "s", 0.0, 3600.0),
