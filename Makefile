@@ -43,7 +43,7 @@ $(VENV)/.installed: setup.py $(CONSTRAINTS)
 	touch $@
 
 test: venv
-	$(PY) -m flake8 pndmp_core pndmp_perception pndmp_sim_bridge pndmp_ros pndmp_experiments pndmp_cli \
+	$(PY) -m flake8 pndmp_core pndmp_perception pndmp_sim_bridge pndmp_kinematics pndmp_ros pndmp_experiments pndmp_cli \
 	    launch bench test
 	# the docstring checks of ament_pep257 (test/ros/test_pep257.py), also where ament is absent
 	$(PY) -m pydocstyle --convention=numpy --add-ignore=D100,D101,D102,D103,D104,D105,D106,D107 \
@@ -71,6 +71,7 @@ bench: venv
 	$(PY) -m pip install --quiet $(PIP_CONSTRAINTS) -e ".[$(EXTRAS)$(ROS_EXTRAS),bench]"
 	$(PY) bench/core.py
 	$(PY) bench/sim.py
+	$(PY) bench/kinematics.py
 	$(PY) bench/dagger.py
 	$(PY) bench/line_search.py
 	# needs rclpy (the ros extra or a sourced ROS 2 Jazzy): otherwise it says why it skips

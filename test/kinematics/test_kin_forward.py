@@ -1,4 +1,4 @@
-"""Forward kinematics and the Jacobian, against PyBullet (and pinocchio where installed) and
+"""Forward kinematics and the Jacobian, against PyBullet (pinocchio: bench/kinematics.py) and
 against finite differences; quaternions unit; stacks equal to one-by-one."""
 import numpy as np
 import pytest
@@ -71,21 +71,6 @@ def test_mixed_chain_from_a_middle_link(mixed):
     sub = KinematicChain.from_urdf(urdf_text(mixed_joints()), "l2", "tool")
     assert sub.joint_names == ("j3", "j4", "j5", "j6")
     _check_against(ref, sub, sub.random_configurations(12, random_state=4), base="l2")
-
-
-def test_pinocchio_agrees(panda_urdf, panda):
-    pin = pytest.importorskip("pinocchio")
-    full = pin.buildModelFromXML(panda_urdf)
-    fingers = [full.getJointId(n) for n in ("panda_finger_joint1", "panda_finger_joint2")]
-    model = pin.buildReducedModel(full, fingers, pin.neutral(full))
-    data = model.createData()
-    frame = model.getFrameId("panda_grasptarget")
-    for q in panda.random_configurations(N_CONFIGS, random_state=5):
-        pin.framesForwardKinematics(model, data, q)
-        np.testing.assert_allclose(panda.forward_matrix(q), data.oMf[frame].homogeneous,
-                                   atol=1e-12)
-        J = pin.computeFrameJacobian(model, data, q, frame, pin.LOCAL_WORLD_ALIGNED)
-        np.testing.assert_allclose(panda.jacobian(q), J, atol=1e-12)
 
 
 def _fd_jacobian(chain, q, h=1e-6):
