@@ -65,6 +65,7 @@ setup(
             "demo_collector = pndmp_ros.demo_collector:main",
             "sim_bridge = pndmp_ros.sim_bridge:main",
             "bottle_detector = pndmp_ros.bottle_detector:main",
+            "arm_executor = pndmp_ros.arm_executor:main",
         ],
     },
 )

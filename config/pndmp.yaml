@@ -61,8 +61,10 @@
     frame_id: "world"
     # frame of the camera images
     camera_frame: "camera_optical_frame"
-    # rate of camera frames and joint states [Hz]
+    # rate of camera frames [Hz]
     camera_rate: 2.0
+    # rate of joint_states, and of the steps of a joint trajectory being played [Hz]
+    joint_state_rate: 50.0
     # publish mark_negative when a rollout collides (closes the DAgger loop) [bool]
     auto_mark_collisions: false
     # playback: kinematic (IK, exact contacts) or physics (position control at 240 Hz)
@@ -73,9 +75,30 @@
     bottle_cell: -1
     # paths with more poses are refused [poses]
     max_poses: 10000
+    # play execute Paths (Cartesian, by PyBullet's IK); false when an arm_executor sends joint trajectories [bool]
+    execute_paths: true
     # unmodelled static boxes, 'hx hy hz x y z' per box (half extents, centre in the world
     # frame), boxes separated by ';'; empty means none; changeable at run time [m]
     obstacles: ""
+
+/**/arm_executor:
+  ros__parameters:
+    # frame of every path and pose
+    frame_id: "world"
+    # base link of the kinematic chain: the frame of execute paths and rollouts (frame_id)
+    base_frame: "panda_link0"
+    # link whose pose the plans give (the grasp target of the Panda's hand)
+    tip_frame: "panda_grasptarget"
+    # the controller's joints, separated by spaces or commas; empty means the URDF chain's joints from the base
+    joint_names: ""
+    # URDF file of the arm; empty means the robot_description topic [path]
+    urdf_file: ""
+    # the rollout keeps recording joint_states this long after the trajectory's end [s]
+    settle_time: 0.5
+    # how often the end of a rollout is checked [Hz]
+    rollout_check_rate: 20.0
+    # paths with more poses are refused [poses]
+    max_poses: 10000
 
 /**/bottle_detector:
   ros__parameters:

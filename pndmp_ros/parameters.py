@@ -105,8 +105,10 @@ PARAMETERS = {
     "sim_bridge": (
         _FRAME,
         ParamSpec("camera_frame", "camera_optical_frame", "frame of the camera images"),
-        ParamSpec("camera_rate", 2.0, "rate of camera frames and joint states", "Hz", 0.1,
-                  60.0),
+        ParamSpec("camera_rate", 2.0, "rate of camera frames", "Hz", 0.1, 60.0),
+        ParamSpec("joint_state_rate", 50.0, "rate of joint_states, and of the steps of a "
+                                            "joint trajectory being played", "Hz", 1.0,
+                  1000.0),
         ParamSpec("auto_mark_collisions", False, "publish mark_negative when a rollout "
                                                  "collides (closes the DAgger loop)", "bool"),
         ParamSpec("mode", "kinematic", "playback: kinematic (IK, exact contacts) or physics "
@@ -115,10 +117,29 @@ PARAMETERS = {
         ParamSpec("bottle_cell", -1, "grid cell 0-8 of the bottle; -1 means the seed's",
                   "cell", -1, 8),
         _MAX_POSES,
+        ParamSpec("execute_paths", True, "play execute Paths (Cartesian, by PyBullet's IK); "
+                                         "false when an arm_executor sends joint trajectories",
+                  "bool"),
         ParamSpec("obstacles", "", "unmodelled static boxes, 'hx hy hz x y z' per box (half "
                                    "extents, centre in the world frame), boxes separated by "
                                    "';'; empty means none; changeable at run time", "m",
                   read_only=False),
+    ),
+    "arm_executor": (
+        _FRAME,
+        ParamSpec("base_frame", "panda_link0", "base link of the kinematic chain: the frame of "
+                                               "execute paths and rollouts (frame_id)"),
+        ParamSpec("tip_frame", "panda_grasptarget", "link whose pose the plans give (the "
+                                                    "grasp target of the Panda's hand)"),
+        ParamSpec("joint_names", "", "the controller's joints, separated by spaces or commas; "
+                                     "empty means the URDF chain's joints from the base"),
+        ParamSpec("urdf_file", "", "URDF file of the arm; empty means the robot_description "
+                                   "topic", "path"),
+        ParamSpec("settle_time", 0.5, "the rollout keeps recording joint_states this long "
+                                      "after the trajectory's end", "s", 0.0, 60.0),
+        ParamSpec("rollout_check_rate", 20.0, "how often the end of a rollout is checked",
+                  "Hz", 1.0, 1000.0),
+        _MAX_POSES,
     ),
     "bottle_detector": (
         ParamSpec("world_frame", "world", "frame of bottle_pose"),

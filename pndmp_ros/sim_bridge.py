@@ -40,8 +40,10 @@ class SimBridge(CoreNode):
             self.bridge, self.factory, publish=self.publish, frame_id=p["frame_id"],
             camera_frame=p["camera_frame"], max_poses=p["max_poses"],
             auto_mark_collisions=p["auto_mark_collisions"], mode=p["mode"],
+            execute_paths=p["execute_paths"],
             log=self.get_logger())
         self.wire("sim_bridge", self.core, p)
+        self.core.publish_robot_description()
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._on_parameters_set)
         position, yaw = self.scene.bottle_state()

@@ -14,7 +14,7 @@ import numpy as np
 from pndmp_core.dagger import Contact, Outcome, informative_negative
 
 from ._camera import OverheadCamera
-from ._playback import play_path, solve_path_ik
+from ._playback import play_joints, play_path, solve_path_ik
 from ._scene import ARM_JOINTS, DOWN_EULER, FINGER_JOINTS, FINGER_MAX_FORCE
 
 __all__ = ["SimBridgeCore", "PandaExecutor"]
@@ -146,6 +146,49 @@ class SimBridgeCore:
         return Outcome(success=not contacts, executed_path=res.executed_path.copy(),
                        times=times[:n].copy(), contacts=contacts,
                        min_clearance=res.min_clearance, negative=None, info=info)
+
+    @property
+    def arm_joint_names(self):
+        """The Panda's arm joint names (``panda_joint1`` ... ``panda_joint7``)."""
+        return [self.scene.joint_names[j] for j in ARM_JOINTS]
+
+    def set_arm_positions(self, q):
+        """Set the arm's 7 joint positions (rad) at once, velocities zero (kinematic)."""
+        c, robot = self.scene.client, self.scene.robot
+        for j, qj in zip(ARM_JOINTS, np.asarray(q, float)):
+            c.resetJointState(robot, j, float(qj))
+
+    def execute_joints(self, times, joints):
+        """Play an arm joint path (what a joint trajectory controller runs); an Outcome.
+
+        Parameters
+        ----------
+        times : array-like of shape (n_steps,)
+            Waypoint times, s.
+        joints : array-like of shape (n_steps, 7)
+            Arm joint positions, rad (the Panda's ``panda_joint1`` ... ``panda_joint7``).
+
+        Returns
+        -------
+        Outcome
+            As :meth:`execute`; ``executed_path`` is the grasp target's path.
+        """
+        times = np.asarray(times, float)
+        joints = np.asarray(joints, float)
+        if times.shape != (joints.shape[0],):
+            raise ValueError(f"times must have shape ({joints.shape[0]},), got {times.shape}.")
+        res = play_joints(self.scene, joints)
+        contacts = [Contact(index=wc.index, point=wc.point, normal=wc.normal, depth=wc.depth)
+                    for wc in res.contacts]
+        info = {"mode": "joints", "wall_time": res.wall_time,
+                "n_waypoints": int(joints.shape[0]),
+                "contact_links": [wc.robot_link for wc in res.contacts],
+                "contact_obstacles": [wc.obstacle for wc in res.contacts],
+                "max_depth": max((wc.depth for wc in res.contacts), default=0.0),
+                "clearance": res.clearance}
+        return Outcome(success=not contacts, executed_path=res.executed_path.copy(),
+                       times=times.copy(), contacts=contacts, min_clearance=res.min_clearance,
+                       negative=None, info=info)
 
     def render_camera(self):
         """Render the overhead camera: (rgb (H, W, 3) uint8, depth (H, W) float32 m, camera)."""

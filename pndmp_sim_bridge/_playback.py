@@ -353,3 +353,46 @@ def play_path(scene, positions, orientations, *, mode="kinematic", carry=False,
     m = k + 1 if n else 0
     return PlaybackResult(exec_pos[:m], exec_orn[:m], joints[:m], contacts, clearance[:m],
                           ik_err[:m], stopped, time.perf_counter() - t0)
+
+
+def play_joints(scene, joints, *, clearance_margin=0.05):
+    """Play an arm joint path kinematically and record contacts per waypoint.
+
+    What a joint trajectory controller executes, checked the way :func:`play_path` checks a
+    Cartesian path: each waypoint's joints are set, then its deepest contact and clearance
+    are read. No IK: the joints are the command.
+
+    Parameters
+    ----------
+    scene : GraspScene
+    joints : ndarray of shape (n_steps, 7)
+        Arm joint positions, rad, in ``ARM_JOINTS`` order.
+    clearance_margin : float, default=0.05
+        Clearances are computed up to this distance (m).
+
+    Returns
+    -------
+    PlaybackResult
+        ``executed_path`` is the grasp target's positions (n_steps, 3), m; ``ik_error`` zeros.
+    """
+    c, robot = scene.client, scene.robot
+    joints = np.asarray(joints, float)
+    if joints.ndim != 2 or joints.shape[1] != len(ARM_JOINTS):
+        raise ValueError(f"joints must have shape (n_steps, {len(ARM_JOINTS)}), got "
+                         f"{joints.shape}.")
+    n = joints.shape[0]
+    t0 = time.perf_counter()
+    exec_pos = np.empty((n, 3))
+    exec_orn = np.empty((n, 4))
+    clearance = np.empty(n)
+    contacts = []
+    for k in range(n):
+        for j, qj in zip(ARM_JOINTS, joints[k]):
+            c.resetJointState(robot, j, qj)
+        exec_pos[k], exec_orn[k] = scene.grasp_pose()
+        contact, clearance[k] = _contacts_and_clearance(scene, k, False, clearance_margin,
+                                                        False)
+        if contact is not None:
+            contacts.append(contact)
+    return PlaybackResult(exec_pos, exec_orn, joints.copy(), contacts, clearance, np.zeros(n),
+                          None, time.perf_counter() - t0)

@@ -306,6 +306,17 @@ class GraspScene:
         self.bottle_pose = (np.array([xy[0], xy[1], 0.0]), yaw)
 
     # ----------------------------------------------------------------------------- state
+    def urdf_text(self):
+        """Return the text of the robot's URDF (pybullet_data's ``franka_panda/panda.urdf``).
+
+        What ``robot_state_publisher`` would publish on ``robot_description`` for this arm.
+        """
+        import pybullet_data
+
+        path = os.path.join(pybullet_data.getDataPath(), "franka_panda", "panda.urdf")
+        with open(path, encoding="utf-8") as fh:
+            return fh.read()
+
     def set_obstacles(self, obstacles):
         """Replace the unmodelled obstacles by static boxes ``(half_extents, center)`` (m).
 

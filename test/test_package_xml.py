@@ -14,7 +14,7 @@ import re
 from catkin_pkg.package import parse_package
 
 ROOT = os.path.join(os.path.dirname(__file__), "..")
-NODES = ("trajectory_server", "demo_collector", "sim_bridge", "bottle_detector")
+NODES = ("trajectory_server", "demo_collector", "sim_bridge", "bottle_detector", "arm_executor")
 
 
 def _setup_call():

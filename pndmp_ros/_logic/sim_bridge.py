@@ -6,7 +6,17 @@ publishes, in this order, ``rollout_contacts`` (PoseArray, empty when there was 
 ``auto_mark_collisions`` is set, ``mark_negative``. All three rollout messages carry the
 ``execute`` message's header stamp, which is how the collector matches them (and the plan).
 The camera timer publishes ``camera/image_raw`` (rgb8), ``camera/depth`` (32FC1, metres),
-``camera/camera_info`` and ``joint_states`` with one stamp.
+``camera/camera_info`` with one stamp; the joint-state timer publishes ``joint_states``.
+
+Like a real arm under ros2_control, the bridge also takes ``joint_trajectory``
+(trajectory_msgs/JointTrajectory, the topic interface of a joint_trajectory_controller): it
+checks the joint path for contacts at once (kinematic playback, no IK), then moves the arm along
+it in real time, one joint-state tick at a time (``joint_states`` at ``joint_state_rate``), and
+when the last point's ``time_from_start`` has passed it publishes ``rollout_contacts``,
+``rollout_collided`` and, on a collision with ``auto_mark_collisions``, ``mark_negative``, all
+stamped with the trajectory's header stamp. The executed tip path (``rollouts``) comes from
+whoever records ``joint_states`` (the arm executor), as on a real arm. It publishes the arm's
+URDF on ``robot_description`` (latched), as robot_state_publisher does.
 
 PyBullet is not thread-safe: the node runs every callback of this class in one callback
 group, so calls never overlap.
@@ -74,12 +84,15 @@ class SimBridgeNodeCore:
     auto_mark_collisions : bool, default=False
         Publish ``mark_negative`` after a collided rollout.
     mode : {"kinematic", "physics"}, default="kinematic"
+    execute_paths : bool, default=True
+        Play ``execute`` Paths; False leaves them to an arm executor (joint trajectories).
     log : logger-like, optional
     """
 
     def __init__(self, bridge, factory, *, publish, frame_id="world",
                  camera_frame="camera_optical_frame", max_poses=10000,
-                 auto_mark_collisions=False, mode="kinematic", log=None):
+                 auto_mark_collisions=False, mode="kinematic", execute_paths=True,
+                 log=None):
         if mode not in ("kinematic", "physics"):
             raise ValueError(f"mode must be 'kinematic' or 'physics', got {mode!r}.")
         self.bridge = bridge
@@ -90,8 +103,11 @@ class SimBridgeNodeCore:
         self.max_poses = int(max_poses)
         self.auto_mark_collisions = bool(auto_mark_collisions)
         self.mode = mode
+        self.execute_paths = bool(execute_paths)
         self.log = log if log is not None else _log
         self.n_rollouts = 0
+        self._active = None             # the joint trajectory being played, a dict
+        self.arm_joint_names = list(bridge.arm_joint_names)
 
     def execute(self, path):
         """Play a :class:`PathArrays` from the rest pose; returns the Outcome.
@@ -108,7 +124,13 @@ class SimBridgeNodeCore:
         return self.bridge.execute(times, positions, mode=self.mode)
 
     def on_execute(self, msg):
-        """nav_msgs/Path on ``execute``: play it, publish the rollout. Returns the Outcome."""
+        """nav_msgs/Path on ``execute``: play it, publish the rollout. Returns the Outcome.
+
+        With ``execute_paths`` false (an arm executor turns plans into joint trajectories)
+        the Path is ignored.
+        """
+        if not self.execute_paths:
+            return None
         try:
             path = cv.path_to_arrays(msg, max_poses=self.max_poses)
             outcome = self.execute(path)
@@ -149,7 +171,108 @@ class SimBridgeNodeCore:
             f, depth, "32FC1", frame_id=self.camera_frame, stamp=now))
         self.publish("camera/camera_info", cv.camera_model_to_info(
             f, camera, frame_id=self.camera_frame, stamp=now))
-        names, positions, velocities = self.bridge.joint_state()
-        self.publish("joint_states", cv.joint_state(f, names, positions, velocities,
-                                                    stamp=now))
         return camera
+
+    # ------------------------------------------------------------------ a real arm's topics
+    def publish_robot_description(self):
+        """Publish the arm's URDF on ``robot_description`` (latched); returns its length."""
+        text = self.bridge.scene.urdf_text()
+        self.publish("robot_description", self.factory.make("std_msgs/msg/String", data=text))
+        return len(text)
+
+    def on_joint_trajectory(self, msg):
+        """trajectory_msgs/JointTrajectory on ``joint_trajectory``: check it, then play it.
+
+        Returns the Outcome of the contact check, or None when the trajectory is refused
+        (logged): no point, a Panda arm joint missing from ``joint_names``, points without
+        positions for every joint, times not strictly increasing, non-finite values.
+        """
+        try:
+            times, joints = self._joint_path(msg)
+        except ValueError as exc:
+            self.log.warning(f"joint_trajectory refused, nothing played: {exc}")
+            return None
+        before = self.bridge.scene.arm_positions()
+        outcome = self.bridge.execute_joints(times, joints)
+        self.bridge.set_arm_positions(before)           # the arm has not moved yet
+        if self._active is not None:
+            self.log.warning("joint_trajectory: a new trajectory replaces the one playing")
+        self._active = {"start": None, "times": times, "joints": joints, "outcome": outcome,
+                        "stamp": cv.header_to_seconds(msg.header)}
+        self.log.info(f"joint_trajectory: {len(times)} points over {times[-1]:.2f} s")
+        return outcome
+
+    def _joint_path(self, msg):
+        names = list(msg.joint_names)
+        missing = [n for n in self.arm_joint_names if n not in names]
+        if missing:
+            raise ValueError(f"joint_names must name every arm joint "
+                             f"({', '.join(self.arm_joint_names)}); missing: "
+                             f"{', '.join(missing)}.")
+        if len(msg.points) == 0:
+            raise ValueError("a joint trajectory needs at least one point, got none.")
+        index = [names.index(n) for n in self.arm_joint_names]
+        times, joints = [], []
+        for k, point in enumerate(msg.points):
+            positions = np.asarray(point.positions, float)
+            if positions.shape != (len(names),):
+                raise ValueError(f"point {k} must have {len(names)} positions, got "
+                                 f"{positions.shape[0]}.")
+            times.append(point.time_from_start.sec + 1e-9 * point.time_from_start.nanosec)
+            joints.append(positions[index])
+        times, joints = np.array(times), np.array(joints)
+        if not (np.all(np.isfinite(times)) and np.all(np.isfinite(joints))):
+            raise ValueError("time_from_start and positions must be finite.")
+        if len(times) > 1 and np.any(np.diff(times) <= 0):
+            k = int(np.argmax(np.diff(times) <= 0)) + 1
+            raise ValueError(f"time_from_start must increase strictly; point {k} is at "
+                             f"{times[k]:g} s after {times[k - 1]:g} s.")
+        return times, joints
+
+    def on_joint_state_timer(self, now):
+        """Advance the playing joint trajectory to ``now`` (s) and publish ``joint_states``.
+
+        Returns the Outcome when the trajectory ended at this tick (its report published).
+        """
+        active, ended = self._active, None
+        velocities = None
+        if active is not None:
+            if active["start"] is None:
+                active["start"] = now - active["times"][0]
+            t = now - active["start"]
+            times, joints = active["times"], active["joints"]
+            q = np.array([np.interp(t, times, joints[:, i]) for i in range(joints.shape[1])])
+            self.bridge.set_arm_positions(q)
+            if len(times) > 1 and t < times[-1]:
+                k = int(np.clip(np.searchsorted(times, t) - 1, 0, len(times) - 2))
+                velocities = (joints[k + 1] - joints[k]) / (times[k + 1] - times[k])
+            if t >= times[-1]:
+                ended = active["outcome"]
+                self._active = None
+                self._report(ended, active["stamp"])
+        names, positions, joint_velocities = self.bridge.joint_state()
+        if velocities is not None:
+            joint_velocities = np.concatenate([velocities, joint_velocities[len(velocities):]])
+        else:
+            joint_velocities = np.zeros_like(positions)
+        self.publish("joint_states", cv.joint_state(self.factory, names, positions,
+                                                    joint_velocities, stamp=now))
+        return ended
+
+    def _report(self, outcome, stamp):
+        """Publish a joint trajectory's contacts, collided flag and (auto) mark_negative."""
+        f = self.factory
+        self.publish("rollout_contacts", cv.contacts_to_pose_array(
+            f, outcome.contacts, frame_id=self.frame_id, stamp=stamp))
+        self.publish("rollout_collided", f.make("std_msgs/msg/Bool", data=not outcome.success))
+        self.n_rollouts += 1
+        if outcome.success:
+            self.log.info(f"joint trajectory {self.n_rollouts}: no contact (min clearance "
+                          f"{outcome.min_clearance * 1000:.1f} mm)")
+            return
+        first = min(outcome.contacts, key=lambda c: c.index)
+        self.log.warning(f"joint trajectory {self.n_rollouts} collided at point {first.index} "
+                         f"({len(outcome.contacts)} contacts, depth up to "
+                         f"{max(c.depth for c in outcome.contacts) * 1000:.1f} mm)")
+        if self.auto_mark_collisions:
+            self.publish("mark_negative", f.make("std_msgs/msg/Empty"))

@@ -90,13 +90,36 @@ ENDPOINTS = {
         Endpoint("pub", "mark_negative", "std_msgs/msg/Empty", "EVENT",
                  description="published on a collision when auto_mark_collisions is true"),
         Endpoint("pub", "joint_states", "sensor_msgs/msg/JointState", "SENSOR",
-                 description="Panda joint positions and velocities"),
+                 description="Panda joint positions and velocities, at joint_state_rate"),
+        Endpoint("sub", "joint_trajectory", "trajectory_msgs/msg/JointTrajectory", "PATH",
+                 "on_joint_trajectory",
+                 description="a joint trajectory to play in real time, as a "
+                             "joint_trajectory_controller would"),
+        Endpoint("pub", "robot_description", "std_msgs/msg/String", "MODEL",
+                 description="the arm's URDF, latched (as robot_state_publisher)"),
         Endpoint("pub", "camera/image_raw", "sensor_msgs/msg/Image", "SENSOR",
                  description="overhead camera, rgb8"),
         Endpoint("pub", "camera/depth", "sensor_msgs/msg/Image", "SENSOR",
                  description="overhead camera depth, 32FC1, metres"),
         Endpoint("pub", "camera/camera_info", "sensor_msgs/msg/CameraInfo", "SENSOR",
                  description="overhead camera intrinsics"),
+    ),
+    "arm_executor": (
+        Endpoint("sub", "execute", "nav_msgs/msg/Path", "PATH", "on_execute",
+                 description="a plan to execute on the arm (IK from the current joint state)"),
+        Endpoint("sub", "joint_states", "sensor_msgs/msg/JointState", "SENSOR",
+                 "on_joint_state",
+                 description="the arm's joint states (the current state; the rollout)"),
+        Endpoint("sub", "robot_description", "std_msgs/msg/String", "MODEL",
+                 "on_robot_description",
+                 description="the arm's URDF (robot_state_publisher's, latched)"),
+        Endpoint("pub", "joint_trajectory", "trajectory_msgs/msg/JointTrajectory", "PATH",
+                 description="the plan as joint positions and velocities, for a "
+                             "joint_trajectory_controller (remap to "
+                             "/<controller>/joint_trajectory)"),
+        Endpoint("pub", "rollouts", "nav_msgs/msg/Path", "PATH",
+                 description="the executed tip path, recorded from joint_states, with the "
+                             "execute stamp"),
     ),
     "bottle_detector": (
         Endpoint("sub", "camera/image_raw", "sensor_msgs/msg/Image", "SENSOR", "on_image"),
@@ -113,6 +136,10 @@ TIMERS = {
     "demo_collector": (),
     "sim_bridge": (
         Timer("camera", "camera_rate", "on_camera_timer"),
+        Timer("joint_states", "joint_state_rate", "on_joint_state_timer"),
+    ),
+    "arm_executor": (
+        Timer("rollout", "rollout_check_rate", "on_timer"),
     ),
     "bottle_detector": (),
 }

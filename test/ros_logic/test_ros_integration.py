@@ -131,6 +131,7 @@ def test_camera_to_detector_gives_the_bottle_pose(world):
     np.testing.assert_allclose(position, world["cap"], atol=0.003)
     _, yaw = world["scene"].bottle_state()
     assert abs(np.angle(np.exp(1j * (cv.quaternion_to_yaw(quat) - yaw)))) < np.radians(5)
+    world["sim"].on_joint_state_timer(5.0)
     assert len(world["bus"].messages("joint_states")) == 1
 
 

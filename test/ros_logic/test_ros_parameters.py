@@ -8,6 +8,7 @@ import pytest
 from ruamel.yaml import YAML
 
 from pndmp_ros import _logic
+from pndmp_ros._logic.arm import ArmExecutorCore
 from pndmp_ros._logic.wiring import ENDPOINTS, TIMERS
 from pndmp_ros.parameters import PARAMETERS, SIM_CAMERA_POSE, declare_parameters, describe
 
@@ -15,7 +16,8 @@ ROOT = os.path.join(os.path.dirname(__file__), "..", "..")
 CORES = {"trajectory_server": _logic.TrajectoryServerCore,
          "demo_collector": _logic.DemoCollectorCore,
          "sim_bridge": _logic.SimBridgeNodeCore,
-         "bottle_detector": _logic.BottleDetectorCore}
+         "bottle_detector": _logic.BottleDetectorCore,
+         "arm_executor": ArmExecutorCore}
 
 
 def _yaml():

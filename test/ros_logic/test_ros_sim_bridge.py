@@ -81,12 +81,17 @@ def test_bad_execute_paths_play_nothing(bridge, factory, published, kind, caplog
 def test_camera_timer_publishes_frames_with_one_stamp(bridge, published, typestore):
     camera = bridge.on_camera_timer(7.25)
     names = [n for n, _ in published]
-    assert names == ["camera/image_raw", "camera/depth", "camera/camera_info", "joint_states"]
-    rgb, depth, info, joints = (cdr_round_trip(typestore, m) for _, m in published)
-    assert {cv.header_to_seconds(m.header) for m in (rgb, depth, info, joints)} == {7.25}
+    assert names == ["camera/image_raw", "camera/depth", "camera/camera_info"]
+    rgb, depth, info = (cdr_round_trip(typestore, m) for _, m in published)
+    assert {cv.header_to_seconds(m.header) for m in (rgb, depth, info)} == {7.25}
     assert rgb.encoding == "rgb8" and depth.encoding == "32FC1"
     assert cv.image_to_array(rgb).shape == (camera.height, camera.width, 3)
     assert cv.camera_info_to_intrinsics(info)["fx"] == pytest.approx(camera.fx)
+    published.clear()
+    bridge.on_joint_state_timer(7.5)
+    ((name, joints),) = published
+    joints = cdr_round_trip(typestore, joints)
+    assert name == "joint_states" and cv.header_to_seconds(joints.header) == 7.5
     assert len(joints.name) == 9
 
 
@@ -146,3 +151,77 @@ def test_detector_refuses_bad_frames_and_keeps_going(detector, factory, publishe
 def test_camera_pose_checks(values, message):
     with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
         check_pose_matrix(values)
+
+
+def _joint_trajectory(factory, names, times, joints, stamp=50.0):
+    """A trajectory_msgs/JointTrajectory (the Jazzy type) of ``joints`` (n, len(names))."""
+    points = []
+    for t, q in zip(times, joints):
+        (sec,), (nanosec,) = cv.seconds_to_sec_nanosec([t])
+        points.append(factory.make(
+            "trajectory_msgs/msg/JointTrajectoryPoint", positions=factory.float64_seq(q),
+            velocities=factory.float64_seq([]), accelerations=factory.float64_seq([]),
+            effort=factory.float64_seq([]),
+            time_from_start=factory.make("builtin_interfaces/msg/Duration", sec=sec,
+                                         nanosec=nanosec)))
+    return factory.make("trajectory_msgs/msg/JointTrajectory",
+                        header=cv.make_header(factory, stamp, "world"),
+                        joint_names=list(names), points=points)
+
+
+def test_a_joint_trajectory_is_played_in_real_time_then_reported(bridge, factory, published,
+                                                                 typestore):
+    scene = bridge.bridge.scene
+    scene.reset_robot()
+    start = scene.arm_positions()
+    times = np.linspace(0.0, 1.0, 11)
+    joints = np.tile(start, (11, 1))
+    joints[:, 0] += np.linspace(0.0, 0.4, 11)              # a clear swing of the base joint
+    names = list(reversed(bridge.arm_joint_names))         # any order, by name
+    msg = _joint_trajectory(factory, names, times, joints[:, ::-1])
+    outcome = bridge.on_joint_trajectory(cdr_round_trip(typestore, msg))
+    assert outcome is not None and outcome.success
+    np.testing.assert_allclose(scene.arm_positions(), start, atol=1e-9)   # not moved yet
+    assert published == []
+    seen = []
+    for now in (100.0, 100.5, 101.0):                       # ticks: start, middle, end
+        published.clear()
+        ended = bridge.on_joint_state_timer(now)
+        seen.append([cdr_round_trip(typestore, m) for _, m in published])
+    first, middle, last = seen
+    assert [m.name[0] for m in first[:1]] == ["panda_joint1"]
+    assert first[0].position[0] == pytest.approx(joints[0, 0], abs=1e-9)
+    assert middle[0].position[0] == pytest.approx(joints[5, 0], abs=1e-9)
+    assert middle[0].velocity[0] == pytest.approx(0.4, rel=1e-6)
+    assert ended is outcome                                  # reported at the last tick
+    kinds = [type(m).__name__ for m in last]
+    assert len(last) == 3 and not last[1].data              # contacts, collided=False, joints
+    assert cv.header_to_seconds(last[0].header) == 50.0      # the trajectory's stamp
+    assert last[2].position[0] == pytest.approx(joints[-1, 0], abs=1e-9), kinds
+
+
+@pytest.mark.parametrize("kind", ["missing joint", "no point", "times back", "short point"])
+def test_bad_joint_trajectories_play_nothing(bridge, factory, published, kind, caplog):
+    names = list(bridge.arm_joint_names)
+    times, joints = np.array([0.0, 0.5]), np.zeros((2, 7))
+    if kind == "missing joint":
+        names, joints = names[:6], joints[:, :6]
+    elif kind == "no point":
+        times, joints = times[:0], joints[:0]
+    elif kind == "times back":
+        times = np.array([0.5, 0.5])
+    msg = _joint_trajectory(factory, names, times, joints)
+    if kind == "short point":
+        msg.points[1].positions = factory.float64_seq([0.0] * 3)
+    with caplog.at_level("WARNING"):
+        assert bridge.on_joint_trajectory(msg) is None
+    assert "joint_trajectory refused, nothing played" in caplog.text
+    published.clear()
+    bridge.on_joint_state_timer(1.0)
+    assert [n for n, _ in published] == ["joint_states"]
+
+
+def test_robot_description_is_the_panda_urdf(bridge, published):
+    assert bridge.publish_robot_description() > 1000
+    ((name, msg),) = published
+    assert name == "robot_description" and "<robot" in msg.data and "panda_joint7" in msg.data

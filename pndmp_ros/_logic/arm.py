@@ -1,0 +1,253 @@
+"""A real arm's two ends: tip poses from ``joint_states``, plans sent as joint trajectories.
+
+- :func:`chain_from_description` builds the arm's kinematics (:mod:`pndmp_kinematics`) from the
+  URDF text that robot_state_publisher latches on ``robot_description``.
+- :class:`TipRecorder` turns ``sensor_msgs/JointState`` samples into the tip frame's poses
+  (forward kinematics), for the collector's ``record_demonstration`` and the executor's
+  rollouts.
+- :class:`ArmExecutorCore` takes the ``execute`` Path, solves IK along it from the arm's current
+  joint state and publishes a ``trajectory_msgs/JointTrajectory`` on ``joint_trajectory``
+  (positions, velocities, ``time_from_start`` from the plan's stamps, the controller's joint
+  names), which a launch remaps onto ``/<controller>/joint_trajectory`` (ros2_control's
+  joint_trajectory_controller topic interface). While the arm moves it records the executed tip
+  path from ``joint_states`` and publishes it on ``rollouts`` with the ``execute`` stamp, so
+  the DAgger loop works unchanged on a real arm. An unreachable plan is refused with the
+  waypoint and the reason, and nothing is sent to the arm.
+
+Poses are in the base frame of the chain, which must be the frame of the paths (``frame_id``).
+Lengths in m, angles in rad, times in s, quaternions (x, y, z, w).
+"""
+from __future__ import annotations
+
+import logging
+import threading
+
+import numpy as np
+
+from pndmp_kinematics import KinematicChain, UnreachableWaypointError, URDFError
+
+from .. import conversions as cv
+from ..validation import BadInput, check_path
+
+__all__ = ["ArmExecutorCore", "TipRecorder", "chain_from_description"]
+
+_log = logging.getLogger(__name__)
+
+
+def chain_from_description(urdf, base_frame="", tip_frame="", joint_names=()):
+    """Build the :class:`KinematicChain` from ``base_frame`` to ``tip_frame`` of a URDF text.
+
+    Empty ``base_frame`` means the URDF's root; empty ``tip_frame`` its one leaf; empty
+    ``joint_names`` the chain's movable joints from the base. Raises ``URDFError``.
+    """
+    return KinematicChain.from_urdf(urdf, base_frame or None, tip_frame or None,
+                                    joint_names=list(joint_names) or None)
+
+
+class TipRecorder:
+    """Collects the tip's poses from joint states between :meth:`start` and :meth:`stop`.
+
+    Parameters
+    ----------
+    chain : KinematicChain
+    """
+
+    def __init__(self, chain):
+        self.chain = chain
+        self.recording = False
+        self.times, self.positions, self.orientations = [], [], []
+        self.started_at = None
+
+    def start(self, now):
+        """Start a recording at ``now`` (s); an earlier one is discarded."""
+        self.recording = True
+        self.started_at = float(now)
+        self.times, self.positions, self.orientations = [], [], []
+
+    def add(self, names, positions, stamp):
+        """Add one joint state (names, positions, stamp s) while recording.
+
+        Raises ``ValueError`` naming the missing joints when the state lacks a chain joint.
+        """
+        if not self.recording:
+            return False
+        q = self.chain.joint_vector(names, positions)
+        p, quat = self.chain.forward(q)
+        self.times.append(float(stamp))
+        self.positions.append(p)
+        self.orientations.append(quat)
+        return True
+
+    def stop(self):
+        """End the recording; returns ``(times (n,) from 0, positions (n, 3), quats (n, 4))``.
+
+        Samples with a repeated or earlier stamp are dropped (the stamps must increase).
+        """
+        self.recording = False
+        if not self.times:
+            return np.zeros(0), np.zeros((0, 3)), np.zeros((0, 4))
+        t = np.asarray(self.times)
+        keep = np.concatenate([[True], np.diff(np.maximum.accumulate(t)) > 0])
+        keep &= t >= np.maximum.accumulate(t)
+        t = t[keep]
+        return (t - t[0], np.asarray(self.positions)[keep],
+                np.asarray(self.orientations)[keep])
+
+
+class ArmExecutorCore:
+    """Plans in, joint trajectories out, rollouts recorded back (see the module docstring).
+
+    Parameters
+    ----------
+    factory : MessageFactory
+    publish : callable
+        ``publish(endpoint_name, msg)``.
+    frame_id : str, default="world"
+        Frame of ``execute`` paths and of ``rollouts``: the chain's base frame.
+    base_frame, tip_frame : str
+        The chain's links (empty: the URDF's root / its one leaf).
+    joint_names : sequence of str, default=()
+        The controller's joints (empty: the chain's, from the base).
+    settle_time : float, default=0.5
+        s after the trajectory's end that the rollout keeps recording.
+    max_poses : int, default=10000
+    log : logger-like, optional
+    """
+
+    def __init__(self, factory, *, publish, frame_id="world", base_frame="", tip_frame="",
+                 joint_names=(), settle_time=0.5, max_poses=10000, log=None):
+        self.factory = factory
+        self.publish = publish
+        self.frame_id = str(frame_id)
+        self.base_frame = str(base_frame)
+        self.tip_frame = str(tip_frame)
+        self.joint_names = tuple(joint_names)
+        self.settle_time = float(settle_time)
+        self.max_poses = int(max_poses)
+        self.log = log if log is not None else _log
+        self.chain = None
+        self.recorder = None
+        self._joint_state = None          # (names, positions, stamp)
+        self._rollout = None              # {"stamp", "end"} of the trajectory being recorded
+        self._lock = threading.Lock()
+
+    # ------------------------------------------------------------------ inputs
+    def set_robot_description(self, urdf):
+        """Build the chain from URDF text; returns it (or None, logged, on a bad URDF)."""
+        try:
+            chain = chain_from_description(urdf, self.base_frame, self.tip_frame,
+                                           self.joint_names)
+        except URDFError as exc:
+            self.log.error(f"robot_description refused: {exc}")
+            return None
+        with self._lock:
+            self.chain = chain
+            self.recorder = TipRecorder(chain)
+        self.log.info(f"kinematics: {chain.base_link} -> {chain.tip_link}, joints "
+                      f"{', '.join(chain.joint_names)}")
+        return chain
+
+    def on_robot_description(self, msg):
+        """std_msgs/String on ``robot_description`` (latched)."""
+        return self.set_robot_description(msg.data)
+
+    def on_joint_state(self, msg):
+        """sensor_msgs/JointState on ``joint_states``: the current state, and the rollout."""
+        names, positions = list(msg.name), np.asarray(msg.position, float)
+        stamp = cv.header_to_seconds(msg.header)
+        with self._lock:
+            self._joint_state = (names, positions, stamp)
+            if self._rollout is not None and self.recorder is not None:
+                try:
+                    self.recorder.add(names, positions, stamp)
+                except ValueError as exc:
+                    self.log.warning(f"joint state not recorded: {exc}")
+
+    # ------------------------------------------------------------------ execute
+    def plan_trajectory(self, path):
+        """Solve IK along a :class:`PathArrays` from the current joint state.
+
+        Returns ``(JointPath, times (n,) from 0)``; raises :class:`BadInput` with the reason
+        (no URDF yet, no joint state yet, a bad path, or the first unreachable waypoint).
+        """
+        times, positions = check_path(path, expected_frame=self.frame_id,
+                                      max_poses=self.max_poses, name="execute")
+        if self.chain is None:
+            raise BadInput("no robot_description received yet: the arm's kinematics are "
+                           "unknown")
+        if self._joint_state is None:
+            raise BadInput("no joint_states received yet: the arm's current state is unknown")
+        if times is None:
+            raise BadInput("execute paths need pose stamps (the plan's timing)")
+        names, current, _ = self._joint_state
+        try:
+            joint_path = self.chain.inverse_path(positions, path.orientations,
+                                                 (names, current), times=times)
+        except UnreachableWaypointError as exc:
+            raise BadInput(f"unreachable plan: {exc}") from None
+        except ValueError as exc:
+            raise BadInput(f"IK failed: {exc}") from None
+        return joint_path, times
+
+    def on_execute(self, msg, now=None):
+        """nav_msgs/Path on ``execute``: publish its joint trajectory; the message or None."""
+        try:
+            path = cv.path_to_arrays(msg, max_poses=self.max_poses)
+            joint_path, times = self.plan_trajectory(path)
+        except (BadInput, ValueError) as exc:
+            self.log.warning(f"execute refused, nothing sent to the arm: {exc}")
+            return None
+        stamp = cv.header_to_seconds(msg.header)
+        trajectory = self.joint_trajectory(joint_path, times, stamp)
+        with self._lock:
+            self.recorder.start(stamp if now is None else now)
+            self._rollout = {"stamp": stamp, "duration": float(times[-1]), "start": now}
+        self.publish("joint_trajectory", trajectory)
+        self.log.info(f"execute: {len(times)} points over {times[-1]:.2f} s sent as a joint "
+                      f"trajectory (IK error up to "
+                      f"{joint_path.position_error.max() * 1000:.3f} mm)")
+        return trajectory
+
+    def joint_trajectory(self, joint_path, times, stamp):
+        """``trajectory_msgs/JointTrajectory`` of a solved path (header stamp ``stamp``)."""
+        f = self.factory
+        secs, nanosecs = cv.seconds_to_sec_nanosec(times)
+        velocities = joint_path.velocities
+        points = [f.make("trajectory_msgs/msg/JointTrajectoryPoint",
+                         positions=f.float64_seq(joint_path.positions[k]),
+                         velocities=f.float64_seq(velocities[k]),
+                         accelerations=f.float64_seq(np.zeros(0)),
+                         effort=f.float64_seq(np.zeros(0)),
+                         time_from_start=f.make("builtin_interfaces/msg/Duration",
+                                                sec=int(secs[k]), nanosec=int(nanosecs[k])))
+                  for k in range(len(times))]
+        return f.make("trajectory_msgs/msg/JointTrajectory",
+                      header=cv.make_header(f, stamp, self.frame_id),
+                      joint_names=list(joint_path.joint_names), points=points)
+
+    def on_timer(self, now):
+        """Finish the rollout once the trajectory and ``settle_time`` have passed (s).
+
+        Returns the published rollout Path, or None.
+        """
+        with self._lock:
+            rollout = self._rollout
+            if rollout is None:
+                return None
+            if rollout["start"] is None:
+                rollout["start"] = now
+            if now < rollout["start"] + rollout["duration"] + self.settle_time:
+                return None
+            self._rollout = None
+            times, positions, orientations = self.recorder.stop()
+        if len(times) < 2:
+            self.log.warning(f"rollout of execute {rollout['stamp']:.3f}: {len(times)} joint "
+                             "states while the arm moved, nothing published (is joint_states "
+                             "streaming?)")
+            return None
+        msg = cv.arrays_to_path(self.factory, times, positions, frame_id=self.frame_id,
+                                stamp=rollout["stamp"], orientations=orientations)
+        self.publish("rollouts", msg)
+        self.log.info(f"rollout of execute {rollout['stamp']:.3f}: {len(times)} poses over "
+                      f"{times[-1]:.2f} s")
+        return msg

@@ -1,0 +1,129 @@
+"""The arm executor's core without ROS: plans become joint trajectories, joint states a rollout.
+
+The Panda URDF of pybullet_data is the robot description; PyBullet's forward kinematics (the
+sim bridge's grasp target) is the independent reference for what the trajectory reaches.
+"""
+import numpy as np
+import pytest
+from ros_helpers import cdr_round_trip
+
+from pndmp_ros import conversions as cv
+from pndmp_ros._logic.arm import ArmExecutorCore, TipRecorder, chain_from_description
+from pndmp_sim_bridge import SimBridgeCore
+
+DOWN = np.array([1.0, 0.0, 0.0, 0.0])        # the grasp target pointing down (x, y, z, w)
+
+
+@pytest.fixture
+def executor(scene, factory, published):
+    core = ArmExecutorCore(factory, publish=lambda n, m: published.append((n, m)),
+                           base_frame="panda_link0", tip_frame="panda_grasptarget")
+    assert core.set_robot_description(scene.urdf_text()) is not None
+    return core
+
+
+def _state(factory, scene, stamp=1.0):
+    names, positions, velocities = SimBridgeCore(scene).joint_state()
+    return cv.joint_state(factory, names, positions, velocities, stamp=stamp)
+
+
+def _reach(n=60, duration=2.0):
+    t = np.linspace(0.0, duration, n)
+    s = t / duration
+    u = s**3 * (10 - 15 * s + 6 * s**2)
+    p = np.array([0.45, -0.15, 0.35]) + np.outer(u, [0.0, 0.3, -0.05])
+    return t, p
+
+
+def _path(factory, t, p, stamp=200.0, q=DOWN):
+    return cv.arrays_to_path(factory, t, p, frame_id="world", stamp=stamp,
+                             orientations=np.tile(q, (len(t), 1)))
+
+
+def test_a_plan_becomes_a_joint_trajectory_that_reaches_it(executor, factory, published,
+                                                           scene, typestore):
+    scene.reset_robot()
+    executor.on_joint_state(_state(factory, scene))
+    t, p = _reach()
+    msg = executor.on_execute(_path(factory, t, p))
+    ((name, trajectory),) = published
+    assert name == "joint_trajectory" and msg is trajectory
+    trajectory = cdr_round_trip(typestore, trajectory)
+    assert list(trajectory.joint_names) == [f"panda_joint{k}" for k in range(1, 8)]
+    assert cv.header_to_seconds(trajectory.header) == 200.0          # the execute stamp
+    times = np.array([pt.time_from_start.sec + 1e-9 * pt.time_from_start.nanosec
+                      for pt in trajectory.points])
+    np.testing.assert_allclose(times, t, atol=2e-9)
+    joints = np.array([pt.positions for pt in trajectory.points])
+    velocities = np.array([pt.velocities for pt in trajectory.points])
+    assert velocities.shape == joints.shape
+    # PyBullet puts the grasp target where the plan asked, within 0.1 mm
+    bridge = SimBridgeCore(scene)
+    outcome = bridge.execute_joints(t, joints)
+    assert np.max(np.linalg.norm(outcome.executed_path - p, axis=1)) < 1e-4
+    # the velocities are the joint path's derivative (finite differences, inner points)
+    fd = np.gradient(joints, t, axis=0)
+    assert np.max(np.abs(velocities[2:-2] - fd[2:-2])) < 0.05 * np.max(np.abs(fd)) + 1e-3
+
+
+def test_an_unreachable_plan_is_refused_and_nothing_is_sent(executor, factory, published, scene,
+                                                            caplog):
+    scene.reset_robot()
+    executor.on_joint_state(_state(factory, scene))
+    t, p = _reach()
+    p = p.copy()
+    p[40:] += [2.0, 0.0, 0.0]                       # 2 m beyond the arm's reach
+    with caplog.at_level("WARNING"):
+        assert executor.on_execute(_path(factory, t, p)) is None
+    assert published == []
+    assert "execute refused, nothing sent to the arm: unreachable plan" in caplog.text
+    assert "waypoint 40" in caplog.text
+
+
+@pytest.mark.parametrize("missing", ["description", "joint state"])
+def test_without_kinematics_or_state_nothing_is_sent(scene, factory, published, missing,
+                                                     caplog):
+    core = ArmExecutorCore(factory, publish=lambda n, m: published.append((n, m)),
+                           tip_frame="panda_grasptarget")
+    if missing == "joint state":
+        core.set_robot_description(scene.urdf_text())
+    else:
+        core.on_joint_state(_state(factory, scene))
+    t, p = _reach()
+    with caplog.at_level("WARNING"):
+        assert core.on_execute(_path(factory, t, p)) is None
+    assert published == []
+    assert (f"no {'robot_description' if missing == 'description' else 'joint_states'} "
+            "received yet") in caplog.text
+
+
+def test_the_rollout_is_recorded_from_joint_states_with_the_execute_stamp(
+        executor, factory, published, scene, typestore):
+    scene.reset_robot()
+    bridge = SimBridgeCore(scene)
+    executor.on_joint_state(_state(factory, scene, stamp=1.0))
+    t, p = _reach()
+    trajectory = executor.on_execute(_path(factory, t, p, stamp=300.0))
+    joints = np.array([pt.positions for pt in trajectory.points])
+    published.clear()
+    assert executor.on_timer(10.0) is None                      # the recording starts
+    for k in range(0, len(t), 3):                               # the arm streams its state
+        bridge.set_arm_positions(joints[k])
+        executor.on_joint_state(_state(factory, scene, stamp=10.0 + t[k]))
+        assert executor.on_timer(10.0 + t[k]) is None
+    rollout = executor.on_timer(10.0 + t[-1] + executor.settle_time)
+    ((name, msg),) = published
+    assert name == "rollouts" and msg is rollout
+    back = cv.path_to_arrays(cdr_round_trip(typestore, msg))
+    assert back.stamp == 300.0 and back.frame_id == "world"
+    assert len(back.positions) == len(range(0, len(t), 3))
+    np.testing.assert_allclose(back.positions, p[::3], atol=1e-4)
+    assert executor.on_timer(100.0) is None                     # one rollout per execute
+
+
+def test_the_recorder_needs_every_chain_joint(scene):
+    recorder = TipRecorder(chain_from_description(scene.urdf_text(), "panda_link0",
+                                                  "panda_grasptarget"))
+    recorder.start(0.0)
+    with pytest.raises(ValueError, match="missing: panda_joint7"):
+        recorder.add([f"panda_joint{k}" for k in range(1, 7)], np.zeros(6), 0.0)
