@@ -54,6 +54,14 @@
     min_extent: 0.001
     # demonstrations that move less than this fraction of the stored positives' median start-goal distance are refused [fraction]
     min_relative_extent: 0.05
+    # record_demonstration: base link of the kinematic chain (the frame of the stored path, frame_id)
+    base_frame: "panda_link0"
+    # record_demonstration: the link whose poses are recorded
+    tip_frame: "panda_grasptarget"
+    # record_demonstration: the chain's joints, separated by spaces or commas; empty means the URDF chain's
+    joint_names: ""
+    # record_demonstration: URDF file of the arm; empty means the robot_description topic [path]
+    urdf_file: ""
 
 /**/sim_bridge:
   ros__parameters:

@@ -8,7 +8,9 @@ own callback group on a multi-threaded executor and only waits); the model is sa
 atomically and published on ``model`` (reliable + transient local). The stored demonstrations
 are published on ``demonstrations_markers`` (visualization_msgs/MarkerArray, transient local)
 at start and on every change. On the way out the retrain worker is stopped and the store is
-closed (its WAL checkpointed into ``pndmp.db``).
+closed (its WAL checkpointed into ``pndmp.db``). ``record_demonstration`` (std_srvs/SetBool)
+records the tip's poses from ``joint_states`` with the kinematics of ``robot_description`` (or
+``urdf_file``) and stores them as a demonstration when it stops.
 
 Run: ``ros2 run pndmp demo_collector``.
 """
@@ -21,6 +23,7 @@ from rclpy.executors import MultiThreadedExecutor
 from pndmp_ros.store import DemoStore
 
 from ._logic import DemoCollectorCore
+from .arm_executor import joint_name_list
 from ._node import CoreNode, spin_node
 
 __all__ = ["DemoCollector", "main"]
@@ -48,6 +51,12 @@ class DemoCollector(CoreNode):
             target_margin=p["target_margin"],
             mark_timeout=p["mark_timeout"], min_extent=p["min_extent"],
             min_relative_extent=p["min_relative_extent"], log=self.get_logger())
+        urdf = None
+        if p["urdf_file"]:
+            with open(os.path.expanduser(p["urdf_file"]), encoding="utf-8") as fh:
+                urdf = fh.read()
+        self.core.configure_recording(base_frame=p["base_frame"], tip_frame=p["tip_frame"],
+                                      joint_names=joint_name_list(p["joint_names"]), urdf=urdf)
         self.wire("demo_collector", self.core, p)
         self.core.publish_markers()       # what the store holds already, for a late RViz
         counts = self.store.counts()

@@ -101,6 +101,15 @@ PARAMETERS = {
                                                "fraction of the stored positives' median "
                                                "start-goal distance are refused",
                   "fraction", 0.0, 1.0),
+        ParamSpec("base_frame", "panda_link0", "record_demonstration: base link of the "
+                                               "kinematic chain (the frame of the stored "
+                                               "path, frame_id)"),
+        ParamSpec("tip_frame", "panda_grasptarget", "record_demonstration: the link whose "
+                                                    "poses are recorded"),
+        ParamSpec("joint_names", "", "record_demonstration: the chain's joints, separated by "
+                                     "spaces or commas; empty means the URDF chain's"),
+        ParamSpec("urdf_file", "", "record_demonstration: URDF file of the arm; empty means "
+                                   "the robot_description topic", "path"),
     ),
     "sim_bridge": (
         _FRAME,

@@ -341,7 +341,8 @@ def test_every_launch_argument_is_documented():
 def test_the_code_tables_are_read_in_full():
     """The reader sees every node and a plausible number of rows (guards the parser)."""
     endpoints, parameters = code_endpoints(), code_parameters()
-    nodes = {"trajectory_server", "demo_collector", "sim_bridge", "bottle_detector"}
+    nodes = {"trajectory_server", "demo_collector", "sim_bridge", "bottle_detector",
+             "arm_executor"}
     assert set(endpoints) == set(parameters) == nodes
     assert endpoints["trajectory_server"][("service", "plan")] == ("nav_msgs/srv/GetPlan", "")
     assert ("timer", "camera") in endpoints["sim_bridge"]

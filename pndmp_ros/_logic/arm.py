@@ -5,6 +5,9 @@
 - :class:`TipRecorder` turns ``sensor_msgs/JointState`` samples into the tip frame's poses
   (forward kinematics), for the collector's ``record_demonstration`` and the executor's
   rollouts.
+- :class:`DemoRecorder` is the collector's ``record_demonstration``: start, sample
+  ``joint_states``, stop, and hand the tip's pose path to the collector's own validation and
+  store, exactly as a published demonstration.
 - :class:`ArmExecutorCore` takes the ``execute`` Path, solves IK along it from the arm's current
   joint state and publishes a ``trajectory_msgs/JointTrajectory`` on ``joint_trajectory``
   (positions, velocities, ``time_from_start`` from the plan's stamps, the controller's joint
@@ -29,7 +32,7 @@ from pndmp_kinematics import KinematicChain, UnreachableWaypointError, URDFError
 from .. import conversions as cv
 from ..validation import BadInput, check_path
 
-__all__ = ["ArmExecutorCore", "TipRecorder", "chain_from_description"]
+__all__ = ["ArmExecutorCore", "DemoRecorder", "TipRecorder", "chain_from_description"]
 
 _log = logging.getLogger(__name__)
 
@@ -57,6 +60,7 @@ class TipRecorder:
         self.recording = False
         self.times, self.positions, self.orientations = [], [], []
         self.started_at = None
+        self.first_stamp = None
 
     def start(self, now):
         """Start a recording at ``now`` (s); an earlier one is discarded."""
@@ -90,6 +94,7 @@ class TipRecorder:
         keep = np.concatenate([[True], np.diff(np.maximum.accumulate(t)) > 0])
         keep &= t >= np.maximum.accumulate(t)
         t = t[keep]
+        self.first_stamp = float(t[0])
         return (t - t[0], np.asarray(self.positions)[keep],
                 np.asarray(self.orientations)[keep])
 
@@ -251,3 +256,90 @@ class ArmExecutorCore:
         self.log.info(f"rollout of execute {rollout['stamp']:.3f}: {len(times)} poses over "
                       f"{times[-1]:.2f} s")
         return msg
+
+
+class DemoRecorder:
+    """``record_demonstration`` (std_srvs/SetBool): true starts, false stops and stores.
+
+    Parameters
+    ----------
+    store_demonstration : callable
+        ``store_demonstration(PathArrays) -> Reply``: the collector's ``add_demonstration``
+        (validation and store of a published demonstration).
+    frame_id : str
+        Frame of the stored path (the chain's base frame).
+    base_frame, tip_frame : str
+    joint_names : sequence of str
+        Empty: the chain's joints.
+    log : logger-like, optional
+    """
+
+    def __init__(self, store_demonstration, *, frame_id="world", base_frame="", tip_frame="",
+                 joint_names=(), log=None):
+        self.store_demonstration = store_demonstration
+        self.frame_id = str(frame_id)
+        self.base_frame, self.tip_frame = str(base_frame), str(tip_frame)
+        self.joint_names = tuple(joint_names)
+        self.log = log if log is not None else _log
+        self.chain = None
+        self.recorder = None
+        self._error = None
+        self._lock = threading.Lock()
+
+    def set_robot_description(self, urdf):
+        """Build the chain from URDF text; returns it (None, logged, on a bad URDF)."""
+        try:
+            chain = chain_from_description(urdf, self.base_frame, self.tip_frame,
+                                           self.joint_names)
+        except URDFError as exc:
+            self.log.error(f"robot_description refused: {exc}")
+            return None
+        with self._lock:
+            self.chain, self.recorder = chain, TipRecorder(chain)
+        self.log.info(f"recording kinematics: {chain.base_link} -> {chain.tip_link}")
+        return chain
+
+    def on_joint_state(self, msg):
+        """sensor_msgs/JointState: one sample while recording."""
+        with self._lock:
+            if self.recorder is None or not self.recorder.recording or self._error:
+                return
+            try:
+                self.recorder.add(list(msg.name), np.asarray(msg.position, float),
+                                  cv.header_to_seconds(msg.header))
+            except ValueError as exc:
+                self._error = str(exc)
+
+    def record(self, start, now):
+        """Start (``start`` true) or stop and store a recording; returns ``(ok, message)``."""
+        with self._lock:
+            if self.recorder is None:
+                return False, ("no robot_description received yet (or urdf_file): the tip's "
+                               "pose cannot be computed")
+            if start:
+                restarted = self.recorder.recording
+                self.recorder.start(now)
+                self._error = None
+                return True, ("recording restarted, the earlier samples dropped" if restarted
+                              else f"recording joint_states ({self.chain.tip_link} in "
+                                   f"{self.chain.base_link})")
+            if not self.recorder.recording:
+                return False, "stop without start: call record_demonstration(true) first"
+            error, self._error = self._error, None
+            times, positions, orientations = self.recorder.stop()
+            started = getattr(self.recorder, "first_stamp", now)
+        if error:
+            return False, f"recording refused, nothing stored: {error}"
+        if len(times) < 2:
+            return False, (f"recording refused, nothing stored: {len(times)} joint state(s) "
+                           "while recording (is joint_states streaming, in this namespace?)")
+        extent = float(np.max(np.ptp(positions, axis=0)))
+        path = cv.PathArrays(positions=positions, orientations=orientations,
+                             stamps=started + times, frame_id=self.frame_id,
+                             pose_frames=[""] * len(times), stamp=started)
+        reply = self.store_demonstration(path)
+        summary = (f"{len(times)} samples over {times[-1]:.2f} s, extent {extent * 1000:.1f} "
+                   "mm")
+        if not reply.ok:
+            return False, f"recording refused ({summary}): {reply.message}"
+        return True, f"recorded {summary}; {reply.message}"

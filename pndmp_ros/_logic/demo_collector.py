@@ -520,6 +520,45 @@ class DemoCollectorCore:
             return self._refuse(f"rollout contacts refused: {exc}")
         return self.add_contacts(cv.header_to_seconds(msg.header), contacts)
 
+    # ------------------------------------------------------------------ recording
+    def configure_recording(self, *, base_frame="", tip_frame="", joint_names=(), urdf=None):
+        """Enable ``record_demonstration``: the tip's poses from ``joint_states``.
+
+        The kinematics come from ``urdf`` (text) when given, else from the first
+        ``robot_description`` message. Returns the :class:`DemoRecorder`.
+        """
+        from .arm import DemoRecorder
+
+        self.recorder = DemoRecorder(self.add_demonstration, frame_id=self.frame_id,
+                                     base_frame=base_frame, tip_frame=tip_frame,
+                                     joint_names=joint_names, log=self.log)
+        if urdf is not None:
+            self.recorder.set_robot_description(urdf)
+        return self.recorder
+
+    def on_robot_description(self, msg):
+        """std_msgs/String on ``robot_description`` (latched): the recording's kinematics."""
+        recorder = getattr(self, "recorder", None)
+        if recorder is not None and recorder.chain is None:
+            recorder.set_robot_description(msg.data)
+
+    def on_joint_state(self, msg):
+        """sensor_msgs/JointState on ``joint_states``: a sample while recording."""
+        recorder = getattr(self, "recorder", None)
+        if recorder is not None:
+            recorder.on_joint_state(msg)
+
+    def handle_record(self, request, now=None):
+        """std_srvs/SetBool on ``record_demonstration``: true starts, false stops and stores."""
+        recorder = getattr(self, "recorder", None)
+        if recorder is None:
+            ok, message = False, "recording is not configured on this collector"
+        else:
+            ok, message = recorder.record(bool(request.data), self.clock() if now is None
+                                          else now)
+        (self.log.info if ok else self.log.warning)(f"record_demonstration: {message}")
+        return self.factory.make("std_srvs/srv/SetBool_Response", success=ok, message=message)
+
     def on_mark_negative(self, msg):
         """std_msgs/Empty on ``mark_negative``."""
         return self.mark_negative()

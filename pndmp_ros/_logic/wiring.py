@@ -68,6 +68,17 @@ ENDPOINTS = {
                  description="contacts of the rollout with the same stamp"),
         Endpoint("sub", "mark_negative", "std_msgs/msg/Empty", "EVENT", "on_mark_negative",
                  description="mark the most recent rollout as a negative demonstration"),
+        Endpoint("srv", "record_demonstration", "std_srvs/srv/SetBool",
+                 handler="handle_record", group="record",
+                 description="true starts recording the tip's poses from joint_states, false "
+                             "stops and stores them as a demonstration"),
+        Endpoint("sub", "joint_states", "sensor_msgs/msg/JointState", "SENSOR",
+                 "on_joint_state", group="record",
+                 description="the arm's joint states, sampled while recording"),
+        Endpoint("sub", "robot_description", "std_msgs/msg/String", "MODEL",
+                 "on_robot_description", group="record",
+                 description="the arm's URDF (robot_state_publisher's, latched), for "
+                             "recording"),
         Endpoint("srv", "retrain", "std_srvs/srv/Trigger", handler="handle_retrain",
                  group="retrain",
                  description="PNEM on all labelled data, warm-started; publishes model"),

@@ -127,3 +127,70 @@ def test_the_recorder_needs_every_chain_joint(scene):
     recorder.start(0.0)
     with pytest.raises(ValueError, match="missing: panda_joint7"):
         recorder.add([f"panda_joint{k}" for k in range(1, 7)], np.zeros(6), 0.0)
+
+
+# ---------------------------------------------------------------------- record_demonstration
+@pytest.fixture
+def recording(store, factory, tmp_path, scene):
+    from pndmp_ros._logic import DemoCollectorCore
+
+    c = DemoCollectorCore(store, model_path=tmp_path / "data" / "model.json", factory=factory)
+    c.configure_recording(base_frame="panda_link0", tip_frame="panda_grasptarget")
+    c.on_robot_description(factory.make("std_msgs/msg/String", data=scene.urdf_text()))
+    yield c
+    c.shutdown()
+
+
+def _record(collector, factory, scene, joints, stamps):
+    bridge = SimBridgeCore(scene)
+    start = collector.handle_record(factory.make("std_srvs/srv/SetBool_Request", data=True))
+    assert start.success, start.message
+    for q, t in zip(joints, stamps):
+        bridge.set_arm_positions(q)
+        collector.on_joint_state(_state(factory, scene, stamp=t))
+    return collector.handle_record(factory.make("std_srvs/srv/SetBool_Request", data=False))
+
+
+def test_a_guided_motion_is_stored_as_a_demonstration(recording, factory, scene, store):
+    scene.reset_robot()
+    q0 = scene.arm_positions()
+    joints = q0 + np.outer(np.linspace(0.0, 1.0, 50), [0.5, 0.2, 0.0, -0.3, 0.0, 0.3, 0.0])
+    answer = _record(recording, factory, scene, joints, 20.0 + np.linspace(0.0, 2.45, 50))
+    assert answer.success, answer.message
+    assert "recorded 50 samples over 2.45 s, extent" in answer.message
+    (row,) = store.list()
+    assert row.source == "operator" and row.label is None
+    # the stored poses are PyBullet's grasp target along the motion (independent FK)
+    outcome = SimBridgeCore(scene).execute_joints(np.linspace(0, 2.45, 50), joints)
+    np.testing.assert_allclose(row.points, outcome.executed_path, atol=1e-6)
+    np.testing.assert_allclose(row.times, np.linspace(0.0, 2.45, 50), atol=1e-9)
+    assert recording.label(True).ok                        # labelled as any demonstration
+
+
+@pytest.mark.parametrize("case", ["stop without start", "no joint state", "joints missing",
+                                  "does not move"])
+def test_bad_recordings_are_refused_and_nothing_is_stored(recording, factory, scene, store,
+                                                          case):
+    scene.reset_robot()
+    q0 = scene.arm_positions()
+    request = factory.make("std_srvs/srv/SetBool_Request", data=False)
+    if case == "stop without start":
+        answer = recording.handle_record(request)
+        expected = "stop without start"
+    elif case == "no joint state":
+        answer = _record(recording, factory, scene, [], [])
+        expected = "0 joint state(s) while recording"
+    elif case == "joints missing":
+        recording.handle_record(factory.make("std_srvs/srv/SetBool_Request", data=True))
+        recording.on_joint_state(factory.make(
+            "sensor_msgs/msg/JointState", header=cv.make_header(factory, 1.0, ""),
+            name=["panda_joint1"], position=factory.float64_seq([0.0]),
+            velocity=factory.float64_seq([]), effort=factory.float64_seq([])))
+        answer = recording.handle_record(request)
+        expected = "missing: panda_joint2"
+    else:
+        answer = _record(recording, factory, scene, np.tile(q0, (20, 1)),
+                         np.linspace(0.0, 1.0, 20))
+        expected = "recording refused (20 samples over 1.00 s, extent 0.0 mm)"
+    assert not answer.success and expected in answer.message, answer.message
+    assert store.counts()["total"] == 0
