@@ -29,6 +29,16 @@ Public API: :class:`DMPSettings`, :func:`phase`, :func:`phase_to_time`, :func:`t
 :func:`amplitude_factors`, :func:`rollout` / :class:`RolloutResult`, :data:`INTEGRATORS`,
 :func:`discretise`.
 
+Orientation (docs/method.md, 1.8; quaternions in ROS order x, y, z, w): the quaternion DMP
+(:func:`extract_orientation_forcing` / :class:`OrientationForcingSamples`,
+:func:`orientation_rollout` / :class:`OrientationRolloutResult`,
+:data:`ORIENTATION_INTEGRATORS`, :func:`angular_velocities`), on the same phase and settings as
+the positions; quaternion utilities
+:func:`quaternion_multiply`, :func:`quaternion_conjugate`, :func:`quaternion_log`,
+:func:`quaternion_exp`, :func:`orientation_error`, :func:`quaternion_distance`,
+:func:`make_sign_continuous`, :func:`mean_quaternion`, :func:`resample_quaternions`,
+:func:`check_quaternions`.
+
 References
 ----------
 Positive and negative demonstrations-based dynamic motion primitive, Int. J. Advanced Robotic
@@ -38,6 +48,13 @@ from ._canonical import phase, phase_to_time, time_grid
 from ._forcing import (ForcingSamples, amplitude_factors, differentiate, extract_forcing,
                        scaled_dimensions)
 from ._integrators import INTEGRATORS, discretise
+from ._orientation import (ORIENTATION_INTEGRATORS, OrientationForcingSamples,
+                           OrientationRolloutResult, angular_velocities,
+                           extract_orientation_forcing, orientation_rollout)
+from ._quaternion import (check_quaternions, make_sign_continuous, mean_quaternion,
+                          orientation_error, quaternion_conjugate, quaternion_distance,
+                          quaternion_exp, quaternion_log, quaternion_multiply,
+                          resample_quaternions)
 from ._rollout import RolloutResult, rollout
 from ._settings import DIFFERENTIATORS, DMPSettings
 
@@ -46,13 +63,29 @@ __all__ = [
     "DMPSettings",
     "ForcingSamples",
     "INTEGRATORS",
+    "ORIENTATION_INTEGRATORS",
+    "OrientationForcingSamples",
+    "OrientationRolloutResult",
     "RolloutResult",
     "amplitude_factors",
+    "angular_velocities",
+    "check_quaternions",
     "differentiate",
     "discretise",
     "extract_forcing",
+    "extract_orientation_forcing",
+    "make_sign_continuous",
+    "mean_quaternion",
+    "orientation_error",
+    "orientation_rollout",
     "phase",
     "phase_to_time",
+    "quaternion_conjugate",
+    "quaternion_distance",
+    "quaternion_exp",
+    "quaternion_log",
+    "quaternion_multiply",
+    "resample_quaternions",
     "rollout",
     "scaled_dimensions",
     "time_grid",
