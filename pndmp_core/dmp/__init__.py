@@ -33,7 +33,7 @@ Orientation (docs/method.md, 1.8; quaternions in ROS order x, y, z, w): the quat
 (:func:`extract_orientation_forcing` / :class:`OrientationForcingSamples`,
 :func:`orientation_rollout` / :class:`OrientationRolloutResult`,
 :data:`ORIENTATION_INTEGRATORS`, :func:`angular_velocities`), on the same phase and settings as
-the positions; quaternion utilities
+the positions; its learned forcing term :class:`OrientationGMR`; quaternion utilities
 :func:`quaternion_multiply`, :func:`quaternion_conjugate`, :func:`quaternion_log`,
 :func:`quaternion_exp`, :func:`orientation_error`, :func:`quaternion_distance`,
 :func:`make_sign_continuous`, :func:`mean_quaternion`, :func:`resample_quaternions`,
@@ -51,6 +51,7 @@ from ._integrators import INTEGRATORS, discretise
 from ._orientation import (ORIENTATION_INTEGRATORS, OrientationForcingSamples,
                            OrientationRolloutResult, angular_velocities,
                            extract_orientation_forcing, orientation_rollout)
+from ._orientation_gmr import OrientationGMR
 from ._quaternion import (check_quaternions, make_sign_continuous, mean_quaternion,
                           orientation_error, quaternion_conjugate, quaternion_distance,
                           quaternion_exp, quaternion_log, quaternion_multiply,
@@ -65,6 +66,7 @@ __all__ = [
     "INTEGRATORS",
     "ORIENTATION_INTEGRATORS",
     "OrientationForcingSamples",
+    "OrientationGMR",
     "OrientationRolloutResult",
     "RolloutResult",
     "amplitude_factors",
