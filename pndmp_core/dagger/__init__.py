@@ -20,8 +20,10 @@ the target per failure region (:class:`TargetNegatives`), one negative that repl
 (``PNDMP.partial_fit(replace_negatives=True)``), contact normals projected across the path,
 force-domain bumps whose DMP response is the wanted offset, and a line search on the query
 lambda against the contacts kept as constraints with a shape bound relative to ``p0``
-(:func:`lambda_line_search`). ``negative="informative"`` is the loop above, kept as the
-measured alternative.
+(:func:`guard_line_search`). ``negative="informative"`` is the loop above, kept as the
+measured alternative. The target loop's settings are one validated object,
+:class:`TargetLoopSettings`; each negative mode is a strategy (:class:`TargetStrategy`,
+:class:`InformativeStrategy`) driven by the short loop of :func:`dagger`.
 
 The :class:`Executor` protocol is what a simulator (``pndmp_sim_bridge.PandaExecutor``), a ROS
 operator, or the 2-D :class:`CircleObstacleExecutor` here implement.
@@ -31,9 +33,11 @@ References
 Positive and negative demonstrations-based dynamic motion primitive, Int. J. Advanced Robotic
 Systems, 2023, doi:10.1177/17298806231152997.
 """
-from ._guard import (Constraints, LineSearchResult, default_lambda_grid, demos_spread,
-                     lambda_line_search)
+from ._guard import (Constraints, GuardStep, LineSearchResult, default_lambda_grid,
+                     demos_spread, guard_line_search, lambda_line_search, search_grid)
 from ._loop import dagger, shape_rmse
+from ._settings import LEGACY_KEYWORDS, TargetLoopSettings, settings_fields
+from ._strategies import InformativeStrategy, TargetStrategy, target_failure
 from ._negatives import informative_negative
 from ._targets import (FailureRegion, TargetNegatives, bump_response, force_bump,
                        project_normals, response_coefficient, response_efficiency,
@@ -49,6 +53,15 @@ __all__ = [
     "informative_negative",
     "shape_rmse",
     "dagger",
+    "TargetLoopSettings",
+    "settings_fields",
+    "LEGACY_KEYWORDS",
+    "InformativeStrategy",
+    "TargetStrategy",
+    "target_failure",
+    "GuardStep",
+    "guard_line_search",
+    "search_grid",
     "TargetNegatives",
     "FailureRegion",
     "project_normals",

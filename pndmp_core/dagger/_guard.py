@@ -15,13 +15,14 @@ stalls the loop on lambda = 0.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from ..demonstration import demo_positions, resample_path
 
-__all__ = ["Constraints", "LineSearchResult", "default_lambda_grid", "demos_spread",
-           "lambda_line_search"]
+__all__ = ["Constraints", "GuardStep", "LineSearchResult", "default_lambda_grid",
+           "demos_spread", "guard_line_search", "lambda_line_search", "search_grid"]
 
 
 def default_lambda_grid():
@@ -48,6 +49,13 @@ class Constraints:
 
     def __len__(self):
         return len(self.index)
+
+    def outside(self, n, half_width):
+        """Mask (n,): samples farther than ``half_width`` from every constraint's index."""
+        mask = np.ones(int(n), dtype=bool)
+        for i in np.unique(self.index):
+            mask[max(0, int(i) - int(half_width)): int(i) + int(half_width) + 1] = False
+        return mask
 
     def add(self, plan, index, away, need):
         """Append constraints: ``(plan[index] + P - plan[index]) . away >= need``."""
@@ -77,10 +85,12 @@ class LineSearchResult:
     grid: np.ndarray
     slacks: np.ndarray
     shapes: np.ndarray
+    base_bound: Any = None
+    limited_by: str = ""
 
 
 def lambda_line_search(generate, p0, constraints, outside, bound, grid, relax=2,
-                       exhaustive=False):
+                       exhaustive=False, growth=2.0):
     """Choose the query lambda (see the module docstring).
 
     Parameters
@@ -127,17 +137,17 @@ def lambda_line_search(generate, p0, constraints, outside, bound, grid, relax=2,
             return LineSearchResult(negative_weight=float(lam), feasible=True,
                                     min_slack=float(slacks[k]), shape_to_p0=float(shapes[k]),
                                     n_shape_ok=n_ok, bound=bound, grid=grid,
-                                    slacks=slacks, shapes=shapes)
+                                    slacks=slacks, shapes=shapes, base_bound=bound)
     used = bound
     for attempt in range(int(relax) + 1):
         k, ok, feasible = _choose(slacks, shapes, used)
         if feasible[k] or k != 0 or used is None or attempt == relax:
             break
-        used = 2.0 * used
+        used = growth * used
     return LineSearchResult(negative_weight=float(grid[k]), feasible=bool(feasible[k]),
                             min_slack=float(slacks[k]), shape_to_p0=float(shapes[k]),
                             n_shape_ok=int(np.sum(ok)), bound=used, grid=grid, slacks=slacks,
-                            shapes=shapes)
+                            shapes=shapes, base_bound=bound)
 
 
 def _choose(slacks, shapes, bound):
@@ -152,3 +162,94 @@ def _choose(slacks, shapes, bound):
         cand = np.flatnonzero(ok)
         k = int(cand[np.argmax(slacks[cand])])
     return k, ok, feasible
+
+
+class GuardStep(NamedTuple):
+    """What :func:`guard_line_search` chose: ``(negative_weight, trajectory, record)``."""
+
+    negative_weight: float
+    trajectory: Any
+    record: LineSearchResult
+
+
+def search_grid(model, settings):
+    """The guard's candidate lambdas for ``model``: ``settings``' grid up to its top.
+
+    The top is the model's ``max_negative_weight`` (``search_range="grid"``) or the trained
+    path's top (``"trained"``).
+    """
+    grid = settings.grid()
+    if settings.search_range == "trained":
+        path = getattr(model, "path_", None)
+        weights = getattr(path, "negative_weights", None)
+        top = (float(np.max(weights)) if weights is not None and len(weights)
+               else float(getattr(model, "negative_weight", 0.0)))
+    else:
+        top = float(getattr(model, "max_negative_weight", grid[-1]))
+    return grid[grid <= top + 1e-12]
+
+
+def guard_line_search(model, start, goal, constraints, settings=None, *, p0=None, outside=None,
+                      bound=None, duration=None, n_points=None):
+    """The shape guard for one request: the query lambda, its plan and the search's record.
+
+    One call of the line search of docs/method.md, 7.5 (:func:`lambda_line_search`) on
+    ``model``'s plans for (``start``, ``goal``) against the stored contacts.
+
+    Parameters
+    ----------
+    model : PNDMP
+        Fitted (its lambda path, ``positive_paths_`` and ``max_negative_weight`` are used).
+    start, goal : array-like of shape (n_dims,)
+    constraints : Constraints
+        The stored contacts (index into the plan up to x = 1, reference point, away
+        direction, need).
+    settings : TargetLoopSettings, optional
+        Bound fraction, shape window, grid, search range, widenings (defaults when None).
+    p0 : ndarray of shape (n, n_dims), optional
+        The lambda = 0 plan up to x = 1; generated when None.
+    outside : ndarray of bool, shape (n,), optional
+        Samples where the shape is judged; when None, those farther than the settings' shape
+        window from every constraint's index (:meth:`Constraints.outside`).
+    bound : float, optional
+        Shape bound in position units; when None ``shape_bound_fraction`` times the
+        demonstrations' spread (:func:`demos_spread` of ``model.positive_paths_``).
+    duration, n_points : optional
+        Passed to ``model.generate``.
+
+    Returns
+    -------
+    GuardStep
+        ``(negative_weight, trajectory, record)``: the chosen lambda, its plan (a
+        ``Trajectory``, settling tail included) and the :class:`LineSearchResult`.
+    """
+    from ._settings import TargetLoopSettings
+
+    settings = TargetLoopSettings() if settings is None else settings
+    start = np.asarray(start, float)
+    goal = np.asarray(goal, float)
+    plans = {}
+
+    def generate(lam):
+        traj = model.generate(start, goal, duration=duration, n_points=n_points,
+                              negative_weight=lam)
+        plans[lam] = traj
+        return traj
+
+    if p0 is None:
+        first = generate(0.0)
+        p0 = np.asarray(first.position, float)[:int(first.end_index) + 1]
+    p0 = np.asarray(p0, float)
+    n = len(p0)
+    if outside is None:
+        outside = constraints.outside(n, settings.effective_shape_window)
+    if bound is None:
+        bound = settings.shape_bound_fraction * demos_spread(model.positive_paths_, n)
+    record = lambda_line_search(lambda lam: np.asarray(generate(lam).position, float)[:n], p0,
+                                constraints, outside, bound, search_grid(model, settings),
+                                relax=settings.max_widenings, growth=settings.bound_growth)
+    lam = record.negative_weight
+    traj = plans.get(lam)
+    if traj is None:
+        traj = generate(lam)
+    return GuardStep(lam, traj, record)

@@ -158,6 +158,9 @@ class DaggerResult:
         With ``negative="target"`` each one replaced the previous one in the model.
     targets : TargetNegatives or None
         The target loop's state (regions, p0), None for the other negatives.
+    model_changes : dict
+        ``{parameter: (before, after)}`` of the model parameters the target loop set before
+        refitting (``TargetLoopSettings.model_params()``); empty when none changed.
     """
 
     success: bool
@@ -167,3 +170,4 @@ class DaggerResult:
     model: Any
     negatives: list = field(default_factory=list)
     targets: Any = None
+    model_changes: dict = field(default_factory=dict)

@@ -11,7 +11,8 @@ from hypothesis import strategies as st
 
 from pndmp_core.dagger import (Constraints, Contact, TargetNegatives, bump_response, dagger,
                                default_lambda_grid, demos_spread, force_bump,
-                               lambda_line_search, project_normals, response_efficiency)
+                               lambda_line_search, project_normals, response_efficiency,
+                               TargetLoopSettings)
 from pndmp_core.dmp import DMPSettings, rollout
 from pndmp_experiments.executors import CircleObstacleExecutor
 
@@ -331,4 +332,4 @@ def test_dagger_target_errors():
         dagger(model, START, GOAL, CircleObstacleExecutor([5.0, 1.6], 0.6), negative="target")
     with pytest.raises(ValueError, match=re.escape(
             "search_range must be one of 'grid', 'trained', got 'all'.")):
-        dagger(None, START, GOAL, None, search_range="all")
+        dagger(None, START, GOAL, None, settings=TargetLoopSettings(search_range="all"))
