@@ -165,13 +165,18 @@ class NodeSystem:
             "demo_collector": {"data_dir": str(self.data_dir), "model_path": model_path},
             "sim_bridge": {},
             "bottle_detector": {},
+            "arm_executor": {},
         }
         for node, extra in (parameters or {}).items():
-            self.parameters[node].update(extra)
+            self.parameters.setdefault(node, {}).update(extra)
         self.env = env
         self.processes = {}
-        for node in nodes:
-            self.start(node)
+        try:
+            for node in nodes:
+                self.start(node)
+        except BaseException:
+            self.kill()             # no node outlives a failed start
+            raise
 
     def start(self, node):
         """(Re)start ``node``; returns its :class:`NodeProcess`."""
@@ -241,6 +246,7 @@ class UserClient:
         from nav_msgs.msg import Path as PathMsg
         from rclpy.executors import SingleThreadedExecutor
         from std_msgs.msg import Bool, Empty
+        from sensor_msgs.msg import JointState
         from visualization_msgs.msg import MarkerArray
 
         from ._node import rclpy_factory
@@ -255,11 +261,13 @@ class UserClient:
         self.executor.add_node(self.node)
         self._lock = threading.Lock()
         self.received = {"rollouts": [], "rollout_collided": [], "rollout_contacts": [],
-                         "mark_negative": [], "bottle_pose": [], "demonstrations_markers": []}
+                         "mark_negative": [], "bottle_pose": [], "demonstrations_markers": [],
+                         "joint_states": []}
         for topic, msg_type in (("rollouts", PathMsg), ("rollout_collided", Bool),
                                 ("rollout_contacts", PoseArray), ("mark_negative", Empty),
                                 ("bottle_pose", PoseStamped),
-                                ("demonstrations_markers", MarkerArray)):
+                                ("demonstrations_markers", MarkerArray),
+                                ("joint_states", JointState)):
             self.node.create_subscription(msg_type, f"{self.ns}/{topic}",
                                           self._keeper(topic), topic_qos(topic, "pub"))
         self._demonstrations = self.node.create_publisher(
@@ -267,6 +275,7 @@ class UserClient:
         self._execute = self.node.create_publisher(PathMsg, f"{self.ns}/execute",
                                                    topic_qos("execute", "sub"))
         self._clients = {}
+        self._publishers = {}
         self.thread = threading.Thread(target=self.executor.spin, daemon=True)
         self.thread.start()
 
@@ -326,32 +335,47 @@ class UserClient:
                 return answer
             time.sleep(0.05)
 
+    def call_set_bool(self, service, data, timeout=30.0):
+        """Call a std_srvs/SetBool ``service`` (relative) with ``data``; the answer."""
+        from std_srvs.srv import SetBool
+
+        return self.call(SetBool, service, SetBool.Request(data=bool(data)), timeout)
+
     def retrain(self, timeout=120.0):
         """Call ``retrain``; returns the answer."""
         from std_srvs.srv import Trigger
 
         return self.call(Trigger, "retrain", Trigger.Request(), timeout=timeout)
 
-    def plan(self, start, goal, timeout=30.0):
-        """Call ``plan`` from ``start`` to ``goal`` (3,) m; returns the plan's PathArrays."""
+    def plan(self, start, goal, timeout=30.0, goal_orientation=(0.0, 0.0, 0.0, 1.0)):
+        """Call ``plan`` from ``start`` to ``goal`` (3,) m; returns the plan's PathArrays.
+
+        ``goal_orientation`` (x, y, z, w) is the orientation the plan keeps.
+        """
         from nav_msgs.srv import GetPlan
 
         request = GetPlan.Request()
         p, g = request.start.pose.position, request.goal.pose.position
         p.x, p.y, p.z = (float(v) for v in start)
         g.x, g.y, g.z = (float(v) for v in goal)
+        q = request.goal.pose.orientation
+        q.x, q.y, q.z, q.w = (float(v) for v in goal_orientation)
         request.start.header.frame_id = request.goal.header.frame_id = "world"
         return cv.path_to_arrays(self.call(GetPlan, "plan", request, timeout).plan)
 
-    def execute(self, plan, stamp, timeout=60.0):
-        """Publish ``plan`` on ``execute`` stamped ``stamp``; wait for and return the Rollout."""
-        self.wait(lambda: self._execute.get_subscription_count() >= 2, timeout,
-                  f"the sim bridge and the collector on {self.ns}/execute")
+    def execute(self, plan, stamp, timeout=60.0, subscribers=2):
+        """Publish ``plan`` on ``execute`` stamped ``stamp``; wait for and return the Rollout.
+
+        ``subscribers``: the executors (sim bridge or arm executor) and the collector.
+        """
+        self.wait(lambda: self._execute.get_subscription_count() >= subscribers, timeout,
+                  f"{subscribers} subscribers (executor, collector) of {self.ns}/execute")
         before = {t: self.count(t) for t in ("rollouts", "rollout_collided",
                                              "rollout_contacts")}
         rel = plan.stamps - plan.stamps[0]
         self._execute.publish(cv.arrays_to_path(self.factory, rel, plan.positions,
-                                                frame_id="world", stamp=stamp))
+                                                frame_id="world", stamp=stamp,
+                                                orientations=plan.orientations))
         self.wait(lambda: all(self.count(t) > n for t, n in before.items()), timeout,
                   "the rollout of the sim bridge")
         with self._lock:
@@ -401,6 +425,26 @@ class UserClient:
             parameters=[Parameter(name, value=value).to_parameter_msg()])
         answer = self.call(SetParameters, f"{node}/set_parameters", request, timeout)
         return answer.results[0]
+
+    def publish(self, topic, msg, timeout=30.0, subscribers=1):
+        """Publish ``msg`` on ``topic`` (relative to the namespace) once it has subscribers.
+
+        The QoS is the one the nodes subscribe with (the wiring table).
+        """
+        full = f"{self.ns}/{topic}"
+        if full not in self._publishers:
+            self._publishers[full] = self.node.create_publisher(type(msg), full,
+                                                                topic_qos(topic, "sub"))
+        publisher = self._publishers[full]
+        self.wait(lambda: publisher.get_subscription_count() >= subscribers, timeout,
+                  f"{subscribers} subscriber(s) of {full}")
+        publisher.publish(msg)
+
+    def latest_joint_state(self, timeout=30.0):
+        """Return ``(names, positions)`` of the newest ``joint_states`` message."""
+        self.wait(lambda: self.count("joint_states") > 0, timeout, "joint_states")
+        msg = self.last("joint_states")
+        return list(msg.name), list(msg.position)
 
     def topic_names(self):
         """Every topic name this client's participant has discovered."""
