@@ -6,7 +6,9 @@ the phase, y position, y0 start, g goal, f forcing term, lambda the negative wei
 
 Public API::
 
-    PNDMP              the estimator: fit(positives, negatives), generate(start, goal, ...)
+    PNDMP              the estimator: fit(positives, negatives), generate(start, goal, ...);
+                       positives may carry orientations (quaternions x, y, z, w): then
+                       generate(..., goal_orientation=...) fills Trajectory.orientation
     Trajectory         what generate returns
     PNGaussianMixture  the mixture trained by PNEM (EM at negative_weight = 0)
     gmr_predict        Gaussian mixture regression

@@ -3,14 +3,18 @@
 Layout (``format`` = ``"pndmp-model"``, ``format_version`` = ``[major, minor]``)::
 
     {
-      "format": "pndmp-model", "format_version": [1, 0], "library_version": "0.1.0",
+      "format": "pndmp-model", "format_version": [1, 1], "library_version": "0.1.0",
       "hyperparameters": {...PNDMP.get_params()...},
       "dmp_settings": {...DMPSettings.to_dict()...},
       "n_dims": D, "duration": T,
       "lambda_path": {...LambdaPath.to_dict()...},     # standardised frame + the scaling
       "training_data": {"positive_samples": [...], "negative_samples": [...],
-                        "positive_paths": [...]}
+                        "positive_paths": [...]},
+      "orientation": {...OrientationGMR.to_dict()...}  # only when orientation was learned
     }
+
+Version 1.1 added the optional ``orientation``; 1.0 files (without it) load as models without
+orientation.
 
 Floats are written with Python's shortest round-trip repr, so a model loaded from a file
 generates bit-for-bit the same trajectories as the one that was saved. A file of another
@@ -28,7 +32,7 @@ import tempfile
 import numpy as np
 
 from ._version import __version__
-from .dmp import DMPSettings
+from .dmp import DMPSettings, OrientationGMR
 from .extrapolation import LambdaPath
 
 __all__ = ["FORMAT", "FORMAT_VERSION", "ModelFileError", "model_to_dict", "model_from_dict",
@@ -36,7 +40,7 @@ __all__ = ["FORMAT", "FORMAT_VERSION", "ModelFileError", "model_to_dict", "model
            "atomic_write_text", "to_jsonable"]
 
 FORMAT = "pndmp-model"
-FORMAT_VERSION = (1, 0)
+FORMAT_VERSION = (1, 1)
 
 
 class ModelFileError(ValueError):
@@ -48,7 +52,7 @@ def model_to_dict(model):
     from .validation import check_is_fitted
 
     check_is_fitted(model, "path_")
-    return {
+    d = {
         "format": FORMAT,
         "format_version": list(FORMAT_VERSION),
         "library_version": __version__,
@@ -64,6 +68,10 @@ def model_to_dict(model):
             "positive_paths": [a.tolist() for a in model.positive_paths_],
         },
     }
+    orientation = getattr(model, "orientation_", None)
+    if orientation is not None:
+        d["orientation"] = orientation.to_dict()
+    return d
 
 
 def model_from_dict(cls, d):
@@ -93,6 +101,8 @@ def model_from_dict(cls, d):
             positive_samples=[np.asarray(a, dtype=float) for a in data["positive_samples"]],
             negative_samples=[np.asarray(a, dtype=float) for a in data["negative_samples"]],
             positive_paths=[np.asarray(a, dtype=float) for a in data["positive_paths"]],
+            orientation=(OrientationGMR.from_dict(d["orientation"])
+                         if d.get("orientation") is not None else None),
         )
     except KeyError as exc:
         raise ModelFileError(f"model file is missing the field {exc.args[0]!r}.") from None

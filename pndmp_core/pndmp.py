@@ -10,7 +10,11 @@ Pipeline (docs/method.md, sections 0-6):
    ``negative_weight``, each warm-started from the previous one
    (:func:`pndmp_core.extrapolation.fit_lambda_path`);
 3. :meth:`PNDMP.generate` retrieves the forcing term by GMR at every step of the time grid
-   and integrates the transformation system with the first-order-hold recurrence.
+   and integrates the transformation system with the first-order-hold recurrence;
+4. demonstrations that carry orientations (unit quaternions, ROS order x, y, z, w) also train
+   a quaternion DMP on the same phase (:class:`pndmp_core.dmp.OrientationGMR`, positives only:
+   negatives are about positions), and ``generate`` then fills ``Trajectory.orientation``
+   (docs/method.md, 1.8).
 
 The regression target is the *applied* forcing term ``s f`` (``force_target="applied"``, the
 default) rather than ``f`` itself, because dividing by ``s`` amplifies the late samples by up
@@ -39,8 +43,10 @@ from .validation import (
     check_scalar,
     validate_parameters,
 )
-from .dmp import (DIFFERENTIATORS, DMPSettings, amplitude_factors, extract_forcing, phase,
-                  rollout, scaled_dimensions, time_grid)
+from .dmp import (DIFFERENTIATORS, DMPSettings, OrientationGMR, amplitude_factors,
+                  check_quaternions, extract_forcing, phase, rollout, scaled_dimensions,
+                  time_grid)
+from .dmp._orientation_demos import orientation_paths, split_orientation, split_orientations
 from .extrapolation import fit_lambda_path
 from .demonstration import Demonstration, as_demonstration
 from .gmr import gmr_condition
@@ -55,6 +61,8 @@ _INTEGRATORS = ("foh", "euler")
 _INITS = ("phase_bins", "pnkmeans", "kmeans")
 _NEGATIVE_COVARIANCES = ("signed", "positive_scatter")
 _NEGATIVE_WEIGHTINGS = ("posterior", "density")
+# the orientation rollout of each position integrator: both second order, or both Euler
+_ORIENTATION_METHODS = {"foh": "splitting", "euler": "euler"}
 
 
 def _resample(times, positions, n_points):
@@ -159,6 +167,11 @@ class PNDMP:
         The force samples ``[s, target]`` of each demonstration (kept for ``partial_fit``).
     positive_paths_ : list of ndarray of shape (n_points, D)
         The resampled positive demonstrations (for shape checks).
+    orientation_ : OrientationGMR or None
+        The orientation primitive learned from the positives' orientations (same phase,
+        stiffness and damping; ``n_components``, ``reg``, ``tol``, ``max_iter``, ``init``),
+        with the mean start and goal orientations ``orientation_.start_``/``goal_``; None
+        when the positives carry none.
 
     References
     ----------
@@ -311,7 +324,7 @@ class PNDMP:
             return np.zeros(1)
         return np.linspace(0.0, top, self.n_path_steps + 1)
 
-    def fit(self, positives, negatives=(), *, dt=None):
+    def fit(self, positives, negatives=(), *, dt=None, orientations=None):
         """Learn the forcing term from positive and negative demonstrations.
 
         Parameters
@@ -322,21 +335,36 @@ class PNDMP:
             seconds, a mapping with ``positions`` and optional ``times``/``start``/``goal``,
             or a Trajectory (see :mod:`pndmp_core.demonstration`). Resampled to
             ``n_points`` uniform times; forces are extracted with the demonstration's own
-            start, goal and duration.
+            start, goal and duration. A positive may carry its orientations: a tuple
+            ``(times, positions, orientations (n_samples, 4))``, a mapping's
+            ``"orientations"`` or a Trajectory's ``orientation``.
         negatives : sequence of demonstrations, default=()
             Failed executions, same forms and dimension; give a failed rollout its planned
-            goal (a Trajectory carries it).
+            goal (a Trajectory carries it). Their orientations, if any, are not used.
         dt : float or None, default=None
             Sampling step in seconds of demonstrations given without times; None means each
             such demonstration lasts 1 s.
+        orientations : sequence of array-like of shape (n_samples, 4), optional
+            The orientation of each positive demonstration at its sample times, unit
+            quaternions in ROS order (x, y, z, w) (norm within 1e-3 of 1), instead of inside
+            the demonstrations. Given (every positive or none), they train
+            :attr:`orientation_`: a quaternion DMP on the same phase, its forcing term
+            regressed by GMR on the phase like the positions', from the positives only.
 
         Returns
         -------
         self
+
+        Raises
+        ------
+        ValueError
+            Bad demonstrations; orientations for some positives only, of the wrong shape or
+            row count, or not unit quaternions.
         """
         self._validate_params()
-        positives = list(positives)
-        negatives = list(negatives)
+        positives, quats = split_orientations(list(positives), orientations, "positives")
+        negatives = [split_orientation(d, f"negatives[{i}]")[0]
+                     for i, d in enumerate(negatives)]
         if len(positives) == 0:
             raise ValueError("positives must contain at least one demonstration, got 0.")
         if dt is not None:
@@ -344,6 +372,7 @@ class PNDMP:
         settings = self._settings()
         pos, n_dims = self._demonstrations(positives, "positives", dt, None)
         neg, _ = self._demonstrations(negatives, "negatives", dt, n_dims)
+        oriented = orientation_paths(positives, quats, "positives", dt, self.n_points)
         # amplitude scaling: one mask for the model, the dimensions that every positive
         # demonstration moves by more than scaling_threshold times its extent
         scaled = np.ones(n_dims, dtype=bool)
@@ -358,9 +387,14 @@ class PNDMP:
         self.negative_samples_ = self._force_samples(neg)
         self.positive_paths_ = [d.positions for d in pos]
         self._fit_path(reference=None)
+        self.orientation_ = None if oriented is None else OrientationGMR(
+            self.n_components, force_target=self.force_target, reg=self.reg, tol=self.tol,
+            max_iter=self.max_iter, init=self.init, random_state=self.random_state,
+        ).fit(*oriented, settings)
         return self
 
-    def partial_fit(self, positives=(), negatives=(), *, dt=None, replace_negatives=False):
+    def partial_fit(self, positives=(), negatives=(), *, dt=None, replace_negatives=False,
+                    orientations=None):
         """Add demonstrations and refit, warm-started from the current model.
 
         The lambda = 0 fit depends only on the positives: it is kept when no positive is added
@@ -377,6 +411,10 @@ class PNDMP:
             The given ``negatives`` replace the whole negative set instead of being added to
             it (the DAgger target loop: one negative per task, a new one replacing the old);
             the positives are still added.
+        orientations : sequence of array-like of shape (n_samples, 4), optional
+            Orientations of the added positives (see :meth:`fit`). A model with
+            :attr:`orientation_` needs them for every added positive, and refits its
+            orientation mixture; a model without cannot take them.
 
         Returns
         -------
@@ -384,8 +422,17 @@ class PNDMP:
         """
         check_is_fitted(self, "path_")
         self._validate_params()
-        positives = list(positives)
-        negatives = list(negatives)
+        positives, quats = split_orientations(list(positives), orientations, "positives")
+        negatives = [split_orientation(d, f"negatives[{i}]")[0]
+                     for i, d in enumerate(negatives)]
+        orientation = getattr(self, "orientation_", None)
+        oriented = orientation_paths(positives, quats, "positives", dt, self.n_points)
+        if orientation is None and oriented is not None:
+            raise ValueError("positives carry orientations, but this model was fitted "
+                             "without; call fit with all demonstrations to learn them.")
+        if orientation is not None and positives and oriented is None:
+            raise ValueError("positives must carry orientations: this model learned "
+                             "orientation from every positive demonstration.")
         pos_demos, _ = self._demonstrations(positives, "positives", dt, self.n_dims_)
         neg_demos, _ = self._demonstrations(negatives, "negatives", dt, self.n_dims_)
         pos = self._force_samples(pos_demos)
@@ -395,6 +442,8 @@ class PNDMP:
         self.positive_paths_ = self.positive_paths_ + [d.positions for d in pos_demos]
         lambda0 = self.path_.at(0.0)
         self._fit_path(reference=None if pos else lambda0, warm=lambda0 if pos else None)
+        if oriented is not None:
+            orientation.partial_fit(*oriented)
         return self
 
     def _fit_path(self, reference, warm=None):
@@ -459,7 +508,7 @@ class PNDMP:
         return cached
 
     def generate(self, start, goal, duration=None, n_points=None, negative_weight=None,
-                 settle=None):
+                 settle=None, *, start_orientation=None, goal_orientation=None):
         """Generate a trajectory from ``start`` to ``goal``.
 
         Parameters
@@ -476,10 +525,18 @@ class PNDMP:
             (log-Euclidean interpolation, linear extrapolation beyond its top).
         settle : bool, float or None, default=None
             Overrides the ``settle`` hyperparameter for this call.
+        start_orientation, goal_orientation : array-like of shape (4,), optional
+            Start and goal (the attractor) of the orientation, unit quaternions in ROS order
+            (x, y, z, w); default the demonstrations' mean start and goal
+            (``orientation_.start_``, ``orientation_.goal_``). Only for a model with
+            :attr:`orientation_`.
 
         Returns
         -------
         Trajectory
+            With ``orientation`` (n_steps, 4) and ``angular_velocity`` (n_steps, 3) when the
+            model learned orientation (on the same times, settling tail included; the
+            positions are the same as without), else None there.
         """
         if not hasattr(self, "path_"):
             raise NotFittedError(
@@ -492,6 +549,15 @@ class PNDMP:
             raise ValueError(f"start must have shape ({D},), got {start.shape}.")
         if goal.shape != (D,):
             raise ValueError(f"goal must have shape ({D},), got {goal.shape}.")
+        orientation = getattr(self, "orientation_", None)
+        if orientation is None and (start_orientation is not None
+                                    or goal_orientation is not None):
+            raise ValueError("start_orientation and goal_orientation need a model fitted with "
+                             "orientations, got a model without.")
+        if start_orientation is not None:
+            start_orientation = check_quaternions(start_orientation, "start_orientation", ndim=1)
+        if goal_orientation is not None:
+            goal_orientation = check_quaternions(goal_orientation, "goal_orientation", ndim=1)
         T = self.duration_ if duration is None else check_scalar(
             duration, "duration", low=0.0, low_closed=False)
         n = self.n_points if n_points is None else check_scalar(
@@ -514,10 +580,17 @@ class PNDMP:
             force_cov = np.concatenate([force_cov, np.repeat(force_cov[-1:], n_extra, 0)])
         elif not force_cov.flags.writeable:
             force_cov = force_cov.copy()            # the cached array stays the cache's
+        turn = None
+        if orientation is not None:
+            turn = orientation.generate(result.t, start_orientation, goal_orientation,
+                                        duration=float(T),
+                                        method=_ORIENTATION_METHODS[self.integrator])
         return Trajectory(
             t=result.t, position=result.position, velocity=result.velocity,
             acceleration=result.acceleration, force_covariance=force_cov,
             start=start, goal=goal, negative_weight=lam, end_index=int(result.end_index),
+            orientation=None if turn is None else turn.orientation,
+            angular_velocity=None if turn is None else turn.angular_velocity,
         )
 
     # ------------------------------------------------------------------ model files
@@ -549,7 +622,7 @@ class PNDMP:
 
     @classmethod
     def from_state(cls, hyperparameters, *, settings, scaled_dims, n_dims, duration, path,
-                   positive_samples, negative_samples, positive_paths):
+                   positive_samples, negative_samples, positive_paths, orientation=None):
         """Build a fitted model from its learned state (what a model file stores).
 
         Parameters
@@ -565,6 +638,8 @@ class PNDMP:
         positive_samples, negative_samples : list of ndarray of shape (n_points, 1 + n_dims)
             Force samples ``[s, target]`` per demonstration.
         positive_paths : list of ndarray of shape (n_points, n_dims)
+        orientation : OrientationGMR or None, default=None
+            The fitted orientation primitive, if the model has one.
 
         Returns
         -------
@@ -579,6 +654,7 @@ class PNDMP:
         model.positive_samples_ = list(positive_samples)
         model.negative_samples_ = list(negative_samples)
         model.positive_paths_ = list(positive_paths)
+        model.orientation_ = orientation
         model.fits_ = []
         model.mixture_ = None
         model._conditioners = {}
@@ -600,6 +676,8 @@ class PNDMP:
             ``[s, target]`` per demonstration, exactly as :meth:`fit` builds them.
         """
         check_is_fitted(self, "path_")
+        demonstrations = [split_orientation(d, f"demonstrations[{i}]")[0]
+                          for i, d in enumerate(demonstrations)]
         demos, _ = self._demonstrations(demonstrations, "demonstrations", dt, self.n_dims_)
         return self._force_samples(demos)
 

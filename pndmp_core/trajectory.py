@@ -33,6 +33,11 @@ class Trajectory:
     end_index : int
         Index of the sample at the requested duration (x = 1); later samples, if any, are the
         settling tail (see ``PNDMP(settle=...)``).
+    orientation : ndarray of shape (n_steps, 4) or None
+        The tip's orientation at every time, unit quaternions in ROS order (x, y, z, w),
+        sign-continuous; None when the model learned no orientation (docs/method.md, 1.8).
+    angular_velocity : ndarray of shape (n_steps, 3) or None
+        World-frame angular velocity, rad/s; None with ``orientation``.
     """
 
     t: np.ndarray
@@ -44,6 +49,8 @@ class Trajectory:
     goal: np.ndarray
     negative_weight: float
     end_index: int = -1
+    orientation: np.ndarray | None = None
+    angular_velocity: np.ndarray | None = None
 
     @property
     def duration(self):
