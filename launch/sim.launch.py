@@ -46,6 +46,7 @@ def generate_launch_description():
                 "data_dir": LaunchConfiguration("data_dir"),
                 "params_file": params_file,
                 "retrain_on_negative": LaunchConfiguration("retrain_on_negative"),
+                "robot": "none",        # this launch plays execute Paths itself
             }.items()),
         Node(package="pndmp", executable="sim_bridge", name="sim_bridge",
              namespace=namespace, output="screen", emulate_tty=True,

@@ -175,8 +175,8 @@ def test_launch_files_declare_the_issue_arguments(name):
     assert {"namespace", "data_dir", "params_file"} <= declared
     executables = {kw.value.value for node in ast.walk(tree) if isinstance(node, ast.Call)
                    for kw in node.keywords if kw.arg == "executable"}
-    expected = {"trajectory_server", "demo_collector"} if name == "pndmp.launch.py" else {
-        "sim_bridge", "bottle_detector", "rviz2"}
+    expected = {"trajectory_server", "demo_collector", "arm_executor", "sim_bridge"} \
+        if name == "pndmp.launch.py" else {"sim_bridge", "bottle_detector", "rviz2"}
     assert executables == expected
 
 
