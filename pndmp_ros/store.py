@@ -33,7 +33,11 @@ logger = logging.getLogger(__name__)
 LABELS = ("positive", "negative")
 SOURCES = ("operator", "rollout")
 DB_NAME = "pndmp.db"
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+# what opening a store of an older version does to it, in one transaction
+_MIGRATIONS = {
+    1: "ALTER TABLE demonstrations ADD COLUMN orientations BLOB",   # v2: recorded orientations
+}
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS demonstrations (
@@ -53,7 +57,8 @@ CREATE TABLE IF NOT EXISTS demonstrations (
     plan_n       INTEGER,
     plan_points  BLOB,
     plan_times   BLOB,
-    note         TEXT    NOT NULL DEFAULT ''
+    note         TEXT    NOT NULL DEFAULT '',
+    orientations BLOB
 );
 CREATE INDEX IF NOT EXISTS demonstrations_source ON demonstrations (source, id);
 CREATE TABLE IF NOT EXISTS models (
@@ -114,11 +119,18 @@ class Demonstration:
     plan: Optional[np.ndarray] = None
     plan_times: Optional[np.ndarray] = None
     note: str = ""
+    orientations: Optional[np.ndarray] = None
 
-    def as_training_demo(self):
-        """Return the demonstration in the form :meth:`PNDMP.fit` takes."""
+    def as_training_demo(self, with_orientations=True):
+        """Return the demonstration in the form :meth:`PNDMP.fit` takes.
+
+        ``(times, points, orientations)`` when it was recorded with orientations (and
+        ``with_orientations``), else ``(times, points)``, or the points without times.
+        """
         if self.times is None:
             return self.points
+        if with_orientations and self.orientations is not None:
+            return (self.times, self.points, self.orientations)
         return (self.times, self.points)
 
     def to_json(self):
@@ -132,6 +144,7 @@ class Demonstration:
             "plan": None if self.plan is None else self.plan.tolist(),
             "plan_times": None if self.plan_times is None else self.plan_times.tolist(),
             "note": self.note,
+            "orientations": None if self.orientations is None else self.orientations.tolist(),
         }
 
 
@@ -232,7 +245,12 @@ class DemoStore:
             version = cur.execute("PRAGMA user_version").fetchone()[0]
             if version == 0:
                 cur.execute(f"PRAGMA user_version={SCHEMA_VERSION}")
-            elif version != SCHEMA_VERSION:
+            while 0 < version < SCHEMA_VERSION and version in _MIGRATIONS:
+                cur.execute(_MIGRATIONS[version])
+                version += 1
+                cur.execute(f"PRAGMA user_version={version}")
+                logger.info("store %s migrated to schema version %d", self.path, version)
+            if version not in (0, SCHEMA_VERSION):
                 raise OSError(f"store schema version must be {SCHEMA_VERSION}, got {version} "
                               f"in {self.path}.")
 
@@ -302,12 +320,13 @@ class DemoStore:
         return False
 
     _COLUMNS = ("id, points, n_points, n_dims, times, frame_id, source, label, arrived, stamp, "
-                "derived_from, contacts, labelled_at, plan_n, plan_points, plan_times, note")
+                "derived_from, contacts, labelled_at, plan_n, plan_points, plan_times, note, "
+                "orientations")
 
     @staticmethod
     def _row(row):
         (id_, points, n, d, times, frame_id, source, label, arrived, stamp, derived_from,
-         contacts, labelled_at, plan_n, plan_points, plan_times, note) = row
+         contacts, labelled_at, plan_n, plan_points, plan_times, note, orientations) = row
         pts = np.frombuffer(points, dtype="<f8").reshape(n, d).copy()
         tms = None if times is None else np.frombuffer(times, dtype="<f8").copy()
         plan = None if plan_points is None else (
@@ -316,7 +335,9 @@ class DemoStore:
         return Demonstration(id=id_, points=pts, times=tms, frame_id=frame_id, source=source,
                              label=label, arrived=arrived, stamp=stamp,
                              derived_from=derived_from, contacts=json.loads(contacts),
-                             labelled_at=labelled_at, plan=plan, plan_times=ptimes, note=note)
+                             labelled_at=labelled_at, plan=plan, plan_times=ptimes, note=note,
+                             orientations=None if orientations is None else np.frombuffer(
+                                 orientations, dtype="<f8").reshape(n, 4).copy())
 
     def _select(self, where="", params=(), order="id", limit=None):
         sql = f"SELECT {self._COLUMNS} FROM demonstrations"
@@ -332,7 +353,7 @@ class DemoStore:
     # ------------------------------------------------------------------ writes
     def add(self, points, times=None, *, frame_id, source="operator", label=None, stamp=None,
             derived_from=None, contacts=(), arrived=None, note="", labelled_at=None, plan=None,
-            plan_times=None):
+            plan_times=None, orientations=None):
         """Store one demonstration and return its id once it is committed.
 
         Parameters
@@ -354,6 +375,9 @@ class DemoStore:
         plan : array-like of shape (n_plan, n_dims), optional
             For a rollout, the path it was asked to execute.
         plan_times : array-like of shape (n_plan,), optional
+        orientations : array-like of shape (n_samples, 4), optional
+            The tip's orientation at each sample, unit quaternions (x, y, z, w): a recorded
+            demonstration's (``record_demonstration``).
 
         Returns
         -------
@@ -366,6 +390,16 @@ class DemoStore:
             raise ValueError(f"plan must have {pts.shape[1]} columns like points, got "
                              f"{pln.shape[1]}.")
         ptms = None if pln is None else _as_times(plan_times, len(pln))
+        orn = None
+        if orientations is not None:
+            orn = np.array(orientations, dtype=np.float64, copy=True)
+            if orn.shape != (len(pts), 4) or not np.all(np.isfinite(orn)):
+                raise ValueError(f"orientations must be finite with shape ({len(pts)}, 4), "
+                                 f"got {orn.shape}.")
+            norms = np.linalg.norm(orn, axis=1)
+            if np.any(np.abs(norms - 1.0) > 1e-6):
+                raise ValueError("orientations must be unit quaternions (x, y, z, w), got "
+                                 f"norms from {norms.min():.6g} to {norms.max():.6g}.")
         _check_source(source)
         _check_label(label)
         arrived = time.time() if arrived is None else float(arrived)
@@ -375,8 +409,8 @@ class DemoStore:
             cur.execute(
                 "INSERT INTO demonstrations (arrived, source, label, labelled_at, frame_id, "
                 "stamp, n_points, n_dims, points, times, derived_from, contacts, plan_n, "
-                "plan_points, plan_times, note) "
-                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                "plan_points, plan_times, note, orientations) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                 (arrived, source, label, labelled_at, str(frame_id),
                  None if stamp is None else float(stamp), pts.shape[0], pts.shape[1],
                  pts.astype("<f8").tobytes(),
@@ -384,7 +418,8 @@ class DemoStore:
                  derived_from, _contacts_json(contacts),
                  None if pln is None else pln.shape[0],
                  None if pln is None else pln.astype("<f8").tobytes(),
-                 None if ptms is None else ptms.astype("<f8").tobytes(), str(note)),
+                 None if ptms is None else ptms.astype("<f8").tobytes(), str(note),
+                 None if orn is None else orn.astype("<f8").tobytes()),
             )
             new_id = cur.lastrowid
         logger.debug("stored demonstration %d (%s, %d x %d)", new_id, source, *pts.shape)
@@ -541,7 +576,8 @@ class DemoStore:
                     stamp=d.get("stamp"), derived_from=id_map.get(derived),
                     contacts=d.get("contacts", ()), arrived=d.get("arrived"),
                     note=d.get("note", ""), labelled_at=d.get("labelled_at"),
-                    plan=d.get("plan"), plan_times=d.get("plan_times"))
+                    plan=d.get("plan"), plan_times=d.get("plan_times"),
+                    orientations=d.get("orientations"))
             except (KeyError, TypeError, ValueError, json.JSONDecodeError) as exc:
                 raise ValueError(f"import line {lineno} must be a demonstration, got an "
                                  f"error: {exc}") from None

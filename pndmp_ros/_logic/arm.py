@@ -264,8 +264,9 @@ class DemoRecorder:
     Parameters
     ----------
     store_demonstration : callable
-        ``store_demonstration(PathArrays) -> Reply``: the collector's ``add_demonstration``
-        (validation and store of a published demonstration).
+        ``store_demonstration(PathArrays, with_orientations=True) -> Reply``: the
+        collector's ``add_demonstration`` (validation and store of a published
+        demonstration), keeping the recorded tip orientations.
     frame_id : str
         Frame of the stored path (the chain's base frame).
     base_frame, tip_frame : str
@@ -337,7 +338,7 @@ class DemoRecorder:
         path = cv.PathArrays(positions=positions, orientations=orientations,
                              stamps=started + times, frame_id=self.frame_id,
                              pose_frames=[""] * len(times), stamp=started)
-        reply = self.store_demonstration(path)
+        reply = self.store_demonstration(path, with_orientations=True)
         summary = (f"{len(times)} samples over {times[-1]:.2f} s, extent {extent * 1000:.1f} "
                    "mm")
         if not reply.ok:

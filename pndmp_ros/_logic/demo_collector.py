@@ -177,8 +177,13 @@ class DemoCollectorCore:
         self._trained = (model, set(record.positive_ids), set(record.negative_ids))
 
     # ------------------------------------------------------------------ demonstrations
-    def add_demonstration(self, path):
-        """Store an operator demonstration (a :class:`PathArrays`)."""
+    def add_demonstration(self, path, with_orientations=False):
+        """Store an operator demonstration (a :class:`PathArrays`).
+
+        ``with_orientations``: store the poses' orientations too (a recorded demonstration's
+        tip orientations, from which the model learns orientation); a published Path's are
+        not kept, as before.
+        """
         try:
             times, positions = check_path(path, expected_frame=self.frame_id,
                                           max_poses=self.max_poses, name="demonstration")
@@ -188,8 +193,12 @@ class DemoCollectorCore:
                          min_relative_extent=self.min_relative_extent)
         except BadInput as exc:
             return self._refuse_demonstration(str(exc))
+        orientations = None
+        if with_orientations:
+            q = np.asarray(path.orientations, float)
+            orientations = q / np.linalg.norm(q, axis=1, keepdims=True)
         demo_id = self.store.add(positions, times, frame_id=self.frame_id, source="operator",
-                                 stamp=path.stamp)
+                                 stamp=path.stamp, orientations=orientations)
         self._stored()
         return self._accept(f"demonstration {demo_id} stored ({len(positions)} poses"
                             f"{'' if times is not None else ', no stamps'}); "
@@ -339,7 +348,9 @@ class DemoCollectorCore:
         ids are then those of every negative row, not aligned with the (fewer) negatives.
         """
         pos_rows, neg_rows = self.store.labelled()
-        positives = [r.as_training_demo() for r in pos_rows]
+        # orientation is learned when every positive carries it (all recorded), else not
+        oriented = bool(pos_rows) and all(r.orientations is not None for r in pos_rows)
+        positives = [r.as_training_demo(with_orientations=oriented) for r in pos_rows]
         if model is None and self._trained is not None:
             model = self._trained[0]
         if self.negative_mode == "target" and model is not None:

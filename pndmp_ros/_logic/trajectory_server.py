@@ -44,8 +44,8 @@ class PlanResult:
         Seconds from the request time (empty on failure).
     positions : ndarray of shape (n_steps, 3)
         Metres (empty on failure).
-    orientation : ndarray of shape (4,)
-        The goal's orientation, kept along the path.
+    orientation : ndarray of shape (4,) or (n_steps, 4)
+        The goal's orientation, kept along the path, or the learned orientation per pose.
     model_version : int
         Which model answered (0: none).
     """
@@ -190,10 +190,16 @@ class TrajectoryServerCore:
         self.log.info(f"negative_weight set to {self.negative_weight:g}")
 
     # ------------------------------------------------------------------ planning
-    def plan(self, start, goal, goal_orientation=(0.0, 0.0, 0.0, 1.0)):
+    def plan(self, start, goal, goal_orientation=(0.0, 0.0, 0.0, 1.0),
+             start_orientation=None):
         """Plan from ``start`` (3,) to ``goal`` (3,) with the current model.
 
-        Never raises for bad input: the result says what went wrong.
+        Orientation: a model that learned it (``orientation_``, from recorded
+        demonstrations) turns the tip along the plan from ``start_orientation`` to
+        ``goal_orientation``; an identity or zero quaternion there (the message default)
+        means the demonstrations' mean start or goal. Otherwise the plan keeps
+        ``goal_orientation`` along the whole path. Never raises for bad input: the result says
+        what went wrong.
         """
         loaded = self._loaded          # one reference for the whole request
         if loaded is None:
@@ -207,10 +213,16 @@ class TrajectoryServerCore:
                 q = np.array([0.0, 0.0, 0.0, 1.0])
             else:
                 q = q / np.linalg.norm(q)
+            extra = {}
+            if getattr(loaded.model, "orientation_", None) is not None:
+                extra = {"start_orientation": _given(start_orientation),
+                         "goal_orientation": _given(goal_orientation)}
             traj = loaded.model.generate(
                 start, goal, duration=self.duration if self.duration > 0 else None,
                 n_points=self.n_points if self.n_points > 0 else None,
-                negative_weight=self.negative_weight)
+                negative_weight=self.negative_weight, **extra)
+            if getattr(traj, "orientation", None) is not None:
+                q = traj.orientation
         except (BadInput, ValueError, TypeError, FloatingPointError) as exc:
             return PlanResult(False, f"plan refused: {exc}", model_version=loaded.version)
         if not np.all(np.isfinite(traj.position)):
@@ -227,14 +239,14 @@ class TrajectoryServerCore:
         """nav_msgs/GetPlan request -> response (an empty Path on failure)."""
         result = None
         try:
-            start, _, start_frame, _ = cv.pose_stamped_to_arrays(request.start)
+            start, start_q, start_frame, _ = cv.pose_stamped_to_arrays(request.start)
             goal, goal_q, goal_frame, _ = cv.pose_stamped_to_arrays(request.goal)
             check_frame(start_frame, self.frame_id, "request.start")
             check_frame(goal_frame, self.frame_id, "request.goal")
         except (BadInput, ValueError, TypeError, AttributeError) as exc:
             result = PlanResult(False, f"plan refused: {exc}")
         if result is None:
-            result = self.plan(start, goal, goal_q)
+            result = self.plan(start, goal, goal_q, start_orientation=start_q)
         if result.ok:
             self.log.info(f"plan: {result.message}")
         else:
@@ -263,3 +275,14 @@ class TrajectoryServerCore:
     def on_model(self, msg):
         """std_msgs/String with the model JSON."""
         self.set_model_json(msg.data)
+
+
+def _given(q):
+    """Return a request's unit quaternion, or None (the mean) for a missing/zero/identity one."""
+    if q is None:
+        return None
+    q = np.asarray(q, dtype=float)
+    norm = np.linalg.norm(q)
+    if not np.all(np.isfinite(q)) or norm == 0 or np.allclose(q / norm, [0, 0, 0, 1]):
+        return None
+    return q / norm

@@ -194,3 +194,62 @@ def test_bad_recordings_are_refused_and_nothing_is_stored(recording, factory, sc
         expected = "recording refused (20 samples over 1.00 s, extent 0.0 mm)"
     assert not answer.success and expected in answer.message, answer.message
     assert store.counts()["total"] == 0
+
+
+# ---------------------------------------------------------------------- learned orientation
+def _turning_demos(n=80):
+    """Three reaches whose tip turns 90 degrees about z while pointing down."""
+    from scipy.spatial.transform import Rotation
+
+    demos = []
+    for k in range(3):
+        t = np.linspace(0.0, 2.0, n)
+        s = t / 2.0
+        u = s**3 * (10 - 15 * s + 6 * s**2)
+        p = np.array([0.45, -0.15, 0.35]) + np.outer(u, [0.0, 0.3, -0.05])
+        p[:, 2] += 0.04 * np.sin(np.pi * u) + 0.005 * k
+        turn = Rotation.from_rotvec(np.outer((np.pi / 2 + 0.02 * k) * u, [0.0, 0.0, 1.0]))
+        rot = turn * Rotation.from_quat(DOWN)
+        demos.append((t, p, rot.as_quat()))
+    return demos
+
+
+def test_recorded_orientations_are_learned_and_put_into_the_plans_poses(
+        recording, factory, store, scene):
+    from pndmp_ros._logic import TrajectoryServerCore
+
+    for k, (t, p, q) in enumerate(_turning_demos()):
+        path = cv.PathArrays(positions=p, orientations=q, stamps=10.0 * k + t,
+                             frame_id="world", pose_frames=[""] * len(t), stamp=10.0 * k)
+        assert recording.add_demonstration(path, with_orientations=True).ok
+        assert recording.label(True).ok
+    positives, _, _, _ = recording.training_set()
+    assert all(len(d) == 3 for d in positives)                 # (times, points, quats)
+    assert recording.retrain().ok
+    model = recording._trained[0]
+    assert model.orientation_ is not None
+    server = TrajectoryServerCore(factory, negative_weight=0.0)
+    server.set_model(model)
+    start, goal = _turning_demos()[0][1][0], _turning_demos()[0][1][-1]
+    result = server.plan(start, goal)                          # identity: the demos' mean
+    assert result.ok and result.orientation.shape == (len(result.positions), 4)
+    np.testing.assert_allclose(np.linalg.norm(result.orientation, axis=1), 1.0, atol=1e-9)
+    assert np.all(np.sum(result.orientation[1:] * result.orientation[:-1], axis=1) > 0)
+    from pndmp_kinematics import quaternion_angle
+
+    turned = quaternion_angle(result.orientation[0], result.orientation[-1])
+    assert abs(np.degrees(turned) - 91.0) < 3.0                # about the demos' 90-92 deg
+    assert np.degrees(quaternion_angle(result.orientation[-1], model.orientation_.goal_)) < 0.5
+    # a request's own goal orientation is the attractor
+    goal_q = np.array([np.sin(np.pi / 8), np.cos(np.pi / 8), 0.0, 0.0])   # down, turned 45
+    result = server.plan(start, goal, goal_orientation=goal_q)
+    assert np.degrees(quaternion_angle(result.orientation[-1], goal_q)) < 0.5
+
+
+def test_an_identity_or_zero_request_orientation_means_the_demonstrations_mean():
+    from pndmp_ros._logic.trajectory_server import _given
+
+    assert _given(None) is None
+    assert _given((0.0, 0.0, 0.0, 1.0)) is None and _given((0.0, 0.0, 0.0, 0.0)) is None
+    assert _given((np.nan, 0.0, 0.0, 1.0)) is None
+    np.testing.assert_allclose(_given(2 * DOWN), DOWN)

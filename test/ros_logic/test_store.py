@@ -259,3 +259,48 @@ def test_close_checkpoints_the_wal_into_the_database_file(tmp_path):
     with DemoStore.open_dir(copy) as again:
         assert [d.id for d in again.list()] == ids
         assert again.get(ids[2]).label == "positive"
+
+
+def test_a_version_1_store_is_migrated_and_keeps_its_rows(tmp_path):
+    """A store written before orientations (schema 1) opens, keeps its rows, takes new ones."""
+    import sqlite3
+
+    path = tmp_path / "old" / "pndmp.db"
+    path.parent.mkdir()
+    conn = sqlite3.connect(path)
+    conn.execute("PRAGMA journal_mode=WAL")
+    conn.executescript("""
+CREATE TABLE demonstrations (
+    id INTEGER PRIMARY KEY AUTOINCREMENT, arrived REAL NOT NULL, source TEXT NOT NULL,
+    label TEXT, labelled_at REAL, frame_id TEXT NOT NULL, stamp REAL,
+    n_points INTEGER NOT NULL, n_dims INTEGER NOT NULL, points BLOB NOT NULL, times BLOB,
+    derived_from INTEGER REFERENCES demonstrations(id), contacts TEXT NOT NULL DEFAULT '[]',
+    plan_n INTEGER, plan_points BLOB, plan_times BLOB, note TEXT NOT NULL DEFAULT '');
+PRAGMA user_version=1;
+""")
+    points = np.arange(6.0).reshape(2, 3)
+    conn.execute("INSERT INTO demonstrations (arrived, source, label, frame_id, n_points, "
+                 "n_dims, points) VALUES (1.0, 'operator', 'positive', 'world', 2, 3, ?)",
+                 (points.astype("<f8").tobytes(),))
+    conn.commit()
+    conn.close()
+    with DemoStore(str(path)) as store:
+        (old,) = store.list()
+        np.testing.assert_array_equal(old.points, points)
+        assert old.orientations is None and old.label == "positive"
+        quats = np.tile([1.0, 0.0, 0.0, 0.0], (2, 1))
+        new = store.add(points, [0.0, 1.0], frame_id="world", orientations=quats)
+        np.testing.assert_array_equal(store.get(new).orientations, quats)
+        times, pts, q = store.get(new).as_training_demo()
+        np.testing.assert_array_equal(q, quats)
+        version = store._conn.execute("PRAGMA user_version").fetchone()[0]
+    assert version == 2
+
+
+def test_orientations_must_be_unit_quaternions_per_sample(store):
+    with pytest.raises(ValueError, match=r"orientations must be finite with shape \(2, 4\)"):
+        store.add(np.zeros((2, 3)), [0.0, 1.0], frame_id="world", orientations=np.ones((3, 4)))
+    with pytest.raises(ValueError, match="orientations must be unit quaternions"):
+        store.add(np.zeros((2, 3)), [0.0, 1.0], frame_id="world",
+                  orientations=np.ones((2, 4)))
+    assert store.counts()["total"] == 0
