@@ -501,7 +501,8 @@ class _Problem:
 def _relaxation(J, rhs, trust, M):
     """Smallest ``t >= 0`` with ``J x + t >= rhs`` and ``|M x|_inf <= trust`` per dimension.
 
-    ``J`` (r, nf D) in whitened, scaled coordinates; an LP (HiGHS, deterministic).
+    ``J`` (r, nf D) in whitened, scaled coordinates; an LP (HiGHS, deterministic). Returns
+    ``(t, x)``: ``x`` a point that achieves it (the QP's feasible start), None on failure.
     """
     nvar = J.shape[1]
     nf = M.shape[0]
@@ -516,12 +517,16 @@ def _relaxation(J, rhs, trust, M):
     bounds = [(None, None)] * nvar + [(0.0, None)]
     res = linprog(cost, A_ub=A, b_ub=b, bounds=bounds, method="highs")
     if res.status != 0:
-        return float(np.max(rhs)) if rhs.size else 0.0
-    return float(res.x[-1])
+        return (float(np.max(rhs)) if rhs.size else 0.0), None
+    return float(res.x[-1]), res.x[:-1]
 
 
-def _qp_step(u, J, rhs, trust, M):
-    """Whitened QP: ``min 0.5 |u + x|^2`` s.t. ``J x >= rhs``, ``|M x|_inf <= trust``."""
+def _qp_step(u, J, rhs, trust, M, x0=None):
+    """Whitened QP: ``min 0.5 |u + x|^2`` s.t. ``J x >= rhs``, ``|M x|_inf <= trust``.
+
+    From a feasible ``x0`` (default 0) SLSQP's first quasi-Newton model is the QP itself (the
+    Hessian is the identity) and it stops after two iterations.
+    """
     nf = M.shape[0]
     dim = u.size // nf
     Mb = np.kron(np.eye(dim), M)
@@ -530,7 +535,8 @@ def _qp_step(u, J, rhs, trust, M):
         return np.concatenate([J @ x - rhs, trust - Mb @ x, trust + Mb @ x])
 
     G = np.vstack([J, -Mb, Mb])
-    res = minimize(lambda x: 0.5 * float(np.sum((u + x) ** 2)), np.zeros_like(u),
+    res = minimize(lambda x: 0.5 * float(np.sum((u + x) ** 2)),
+                   np.zeros_like(u) if x0 is None else x0,
                    jac=lambda x: u + x, method="SLSQP",
                    constraints=[dict(type="ineq", fun=cons, jac=lambda x: G)],
                    options=dict(maxiter=200, ftol=1e-15))
@@ -684,11 +690,11 @@ def _sqp(prob, c, v, target, tr_max, xtol, clearance_tol, max_iter):
         J = np.hstack([g[keep, d:d + 1] * W[keep] for d in range(dim)])
         rhs = (target - v[keep]) / scale
         tr = trust / scale
-        relax = 0.0
+        relax, x0 = 0.0, None
         if rhs.size and np.max(rhs) > 0:
-            relax = _relaxation(J, rhs, tr, prob.M)
+            relax, x0 = _relaxation(J, rhs, tr, prob.M)
             relax = relax * (1 + 1e-6) + 1e-12 if relax > 1e-12 else 0.0
-        x = _qp_step(u, J, rhs - relax, tr, prob.M) if rhs.size else -u * min(
+        x = _qp_step(u, J, rhs - relax, tr, prob.M, x0) if rhs.size else -u * min(
             1.0, tr / max(float(np.max(np.abs(prob.M @ u.reshape(dim, -1).T))), 1e-300))
         u_new = u + x
         c_new = scale * (prob.M @ u_new.reshape(dim, -1).T)

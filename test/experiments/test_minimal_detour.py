@@ -309,3 +309,29 @@ def test_an_obstacle_over_the_start_is_infeasible_and_bad_inputs_are_refused():
         ObstacleClearance(dict(kind="cone"))
     with pytest.raises(ValueError, match="hi must exceed lo"):
         box_distance([[0.0, 0.0]], [1.0, 0.0], [0.0, 1.0])
+
+
+# --------------------------------------------------------------------------- the benchmark
+
+def test_the_benchmark_measures_every_deformation_against_it(tmp_path):
+    from pndmp_experiments.obstacles import DETOUR, _table, run_obstacles
+
+    result = run_obstacles(tmp_path, quick=True, scenarios=("obstacle2d",), methods=(DETOUR,),
+                           n_components_2d=4, plot=False)
+    (detour,) = result["records"]
+    assert detour["cleared"] and detour["status"] == "success" and detour["n_iter"] == 1
+    assert 0.0 <= detour["final_clearance"] < 1e-3          # the margin, and no more
+    assert detour["deformation_ratio_to_detour"] == 1.0
+    assert detour["deformation"] > 0.1 and detour["sqp_iterations"] >= 1
+    assert any(n.startswith(f"{DETOUR}, obstacle2d: 1/1 confirmed clear") for n in
+               result["notes"])
+    # another method's row: its ratio over its cleared cases only
+    other = [dict(detour, method="x", deformation=2 * detour["deformation"],
+                  deformation_ratio_to_detour=2.0),
+             dict(detour, method="x", cleared=False, deformation=0.0,
+                  deformation_ratio_to_detour=0.0)]
+    table = _table(result["records"] + other, ["obstacle2d"], [DETOUR, "x"])
+    rows = [dict(zip(table["columns"], r)) for r in table["rows"]]
+    assert [r["deformation / minimal detour (median, cleared)"] for r in rows] == [1.0, 2.0]
+    assert [r["deformation / minimal detour (worst, cleared)"] for r in rows] == [1.0, 2.0]
+    assert rows[1]["cleared"] == "1/2"
