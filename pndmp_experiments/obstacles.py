@@ -18,15 +18,22 @@ Methods (:data:`METHODS`, a table of callables), each given at most ``max_iter``
   on the failed rollouts' informative negatives every iteration (as the baseline experiment);
 - ``oracle``: movement_primitives' DMP with the obstacle-avoidance coupling term at the
   obstacle's point (circle: its centre; box: the centre of its face nearest the lambda = 0
-  plan), imitating the mean demonstration, gain by a fixed rule (:mod:`.oracle`).
+  plan), imitating the mean demonstration, gain by a fixed rule (:mod:`.oracle`);
+- ``minimal detour (knows the obstacle)``: the lower bound (:mod:`.minimal_detour`), the
+  smallest smooth offset of the lambda = 0 plan that clears the obstacle by the margin with
+  start, goal and timing kept (2-D: the analytic distance to the circle or box; 3-D: the
+  executor's clearance), confirmed by the case's executor (one plan, counted as one
+  iteration; its wall time is the solve).
 
 Reported per method and scenario: cleared (a collision-free rollout within ``max_iter``, no
 shape bound in the loop), iterations (of the cleared cases), final clearance (the last
 rollout's minimum clearance beyond the required margin: >= 0 is clear), shape (RMSE to the
 nearest positive over the samples outside the obstacle's span along the start -> goal axis)
-and its ratio to the oracle's on the same case (median over cases), and wall time per
-iteration (generate, execute, refit; the oracle: its whole gain search, counted as one
-iteration). 3-D lengths in mm.
+and its ratio to the oracle's on the same case (median over cases), deformation (RMSE to
+the lambda = 0 plan over the motion) and its ratio to the minimal detour's on the same case
+(median and worst over the method's cleared cases), and wall time per iteration (generate,
+execute, refit; the oracle: its whole gain search, counted as one iteration; the minimal
+detour: its solve). 3-D lengths in mm.
 """
 from __future__ import annotations
 
@@ -45,11 +52,12 @@ from pndmp_sim_bridge.demos.obstacle import MODEL_SETTINGS as OBSTACLE_DEMO_SETT
 
 from ._common import (parallel_map, Progress, pyplot, save_figure, shape_of, start_run, summary,
                       write_result)
+from .minimal_detour import DETOUR, deformation, detour_method, lambda0_plan
 from .obstacle_suite import (GRADED_FRACTIONS, PILLAR_DEPTHS, SCENARIOS, build_case,
                              case_specs, shape_outside_span)
 
-__all__ = ["METHODS", "ORACLE", "TARGET_MODEL_SETTINGS", "available_methods", "merge_partial",
-           "run_case", "run_obstacles"]
+__all__ = ["DETOUR", "METHODS", "ORACLE", "TARGET_MODEL_SETTINGS", "available_methods",
+           "merge_partial", "run_case", "run_obstacles"]
 
 logger = logging.getLogger(__name__)
 
@@ -158,6 +166,7 @@ METHODS = {
                                             lambda0=True, name="GMR-DMP (lambda=0)"),
     "TLFSD": functools.partial(tlfsd_method, name="TLFSD"),
     ORACLE: functools.partial(oracle_method, name=ORACLE),
+    DETOUR: functools.partial(detour_method, name=DETOUR),
 }
 """Method name -> ``callable(case, *, max_iter, report) -> dict`` (table order)."""
 
@@ -210,6 +219,7 @@ def run_case(spec, methods, max_iter=8, n_components_2d=8, report=None):
     case = build_case(spec, n_components_2d=n_components_2d)
     per_method = {}
     try:
+        _, p0 = lambda0_plan(case)         # every method's deformation is measured from it
         for name in methods:
             t0 = time.perf_counter()
             try:
@@ -223,6 +233,8 @@ def run_case(spec, methods, max_iter=8, n_components_2d=8, report=None):
             out["elapsed_s"] = time.perf_counter() - t0
             out["shape"] = float("nan") if out["path"] is None else shape_outside_span(
                 out["path"], case.positives, case.start, case.goal, case.span)
+            out["deformation"] = (float("nan") if out["path"] is None
+                                  else deformation(out["path"], p0))
             per_method[name] = out
     finally:
         case.close()
@@ -233,7 +245,8 @@ def run_case(spec, methods, max_iter=8, n_components_2d=8, report=None):
                  if oracle_shape is not None and oracle_shape > 0 else None)
         rec = {k: v for k, v in out.items() if k != "path"}
         rec.update(scenario=case.scenario, case=case.name, method=name, unit=case.unit,
-                   shape_ratio_to_oracle=ratio, meta=case.meta)
+                   shape_ratio_to_oracle=ratio, meta=case.meta,
+                   deformation_ratio_to_detour=_to_detour(out, per_method.get(DETOUR)))
         records.append(rec)
     drawing = dict(scenario=case.scenario, name=case.name, unit=case.unit, meta=case.meta,
                    shape=case.shape, positives=[np.asarray(p) for _, p in case.positives],
@@ -305,6 +318,8 @@ def merge_partial(out_dir, partial_files, *, seed=0, max_iter=8, plot=True, note
         rec["shape_ratio_to_oracle"] = (rec["shape"] / oracle_shape
                                         if oracle_shape and rec.get("shape") is not None
                                         else None)
+        rec["deformation_ratio_to_detour"] = _to_detour(
+            rec, by_key.get((rec["scenario"], rec["case"], DETOUR)))
     scenarios = [s for s in SCENARIOS if any(r["scenario"] == s for r in records)]
     methods = [m for m in METHODS if any(r["method"] == m for r in records)]
     done = {s: len({r["case"] for r in records if r["scenario"] == s}) for s in scenarios}
@@ -313,6 +328,7 @@ def merge_partial(out_dir, partial_files, *, seed=0, max_iter=8, plot=True, note
     notes = [note] if note else []
     notes += [f"{s}: {done.get(s, 0)} of {full[s]} cases completed" for s in SCENARIOS
               if done.get(s, 0) < full[s]]
+    notes += _detour_notes(records, scenarios)
     result = dict(seed=seed, max_iter=max_iter, merged_from=[str(f) for f in partial_files],
                   scenarios=scenarios, methods_run=methods, cases_done=done,
                   cases_full=full, records=records, table=_table(records, scenarios, methods),
@@ -379,6 +395,7 @@ def run_obstacles(out_dir, seed=0, repeats=None, *, quick=False, scenarios=SCENA
     detail = _detail(records)
     figures = _plot(out_dir, drawings, records, run_methods) if plot else []
     notes = [f"{name}: not run ({why})" for name, why in unavailable.items()]
+    notes += _detour_notes(records, scenarios)
     oracle_recs = [r for r in records if r["method"] == ORACLE]
     if oracle_recs:
         notes.append("oracle gains (gamma) chosen: " + ", ".join(
@@ -402,6 +419,14 @@ def _scaled(rec, key):
     return 1e3 * v if rec["unit"] == "m" else v
 
 
+def _to_detour(rec, detour):
+    """Deformation / the minimal detour's on the same case (None unless it cleared, > 0)."""
+    if detour is None or not detour.get("cleared") or rec.get("deformation") is None:
+        return None
+    base = detour.get("deformation")
+    return rec["deformation"] / base if base and np.isfinite(base) and base > 0 else None
+
+
 def _table(records, scenarios, methods):
     rows = []
     for scenario in scenarios:
@@ -412,30 +437,59 @@ def _table(records, scenarios, methods):
             cleared = [r for r in recs if r["cleared"]]
             ratios = [r["shape_ratio_to_oracle"] for r in recs
                       if r["shape_ratio_to_oracle"] is not None]
+            to_detour = [r.get("deformation_ratio_to_detour") for r in cleared
+                         if r.get("deformation_ratio_to_detour") is not None]
             rows.append([_label(scenario), name, f"{len(cleared)}/{len(recs)}",
                          summary([r["n_iter"] for r in cleared])["mean"],
                          summary([_scaled(r, "final_clearance") for r in recs])["mean"],
                          summary([_scaled(r, "shape") for r in recs])["mean"],
                          float(np.median(ratios)) if ratios else None,
+                         summary([_scaled(r, "deformation") for r in recs
+                                  if r.get("deformation") is not None])["mean"],
+                         float(np.median(to_detour)) if to_detour else None,
+                         float(np.max(to_detour)) if to_detour else None,
                          summary([r["wall_time_per_iteration_s"] for r in recs])["mean"]])
     return dict(columns=["scenario", "method", "cleared", "iterations (cleared)",
                          "final clearance", "shape RMSE", "shape / oracle (median)",
-                         "s / iteration"], rows=rows)
+                         "deformation RMSE", "deformation / minimal detour (median, cleared)",
+                         "deformation / minimal detour (worst, cleared)", "s / iteration"],
+                rows=rows)
 
 
 def _detail(records):
     return dict(columns=["scenario", "case", "method", "cleared", "iterations",
-                         "final clearance", "shape RMSE", "shape / oracle", "s / iteration"],
+                         "final clearance", "shape RMSE", "shape / oracle", "deformation RMSE",
+                         "deformation / minimal detour", "s / iteration"],
                 rows=[[_label(r["scenario"]), r["case"], r["method"], r["cleared"], r["n_iter"],
                        _scaled(r, "final_clearance"), _scaled(r, "shape"),
-                       r["shape_ratio_to_oracle"], r["wall_time_per_iteration_s"]]
+                       r["shape_ratio_to_oracle"],
+                       _scaled(r, "deformation") if r.get("deformation") is not None else None,
+                       r.get("deformation_ratio_to_detour"), r["wall_time_per_iteration_s"]]
                       for r in records])
+
+
+def _detour_notes(records, scenarios):
+    """One line per scenario: the minimal detour's solve time and QPs (median, max)."""
+    notes = []
+    for scenario in scenarios:
+        recs = [r for r in records if r["scenario"] == scenario and r["method"] == DETOUR
+                and r.get("solve_time_s") is not None]
+        if recs:
+            t = [r["solve_time_s"] for r in recs]
+            it = [r["sqp_iterations"] for r in recs]
+            ev = [r["n_evaluations"] for r in recs]
+            notes.append(f"{DETOUR}, {_label(scenario)}: {sum(r['cleared'] for r in recs)}/"
+                         f"{len(recs)} confirmed clear; solve {np.median(t):.3g} s median, "
+                         f"{max(t):.3g} s max; {np.median(it):g} QPs median ({max(it)} max); "
+                         f"{np.median(ev):g} clearance evaluations median")
+    return notes
 
 
 # --------------------------------------------------------------------------- figures
 
 _COLORS = {"PNDMP target": "tab:green", "PNDMP informative": "tab:blue",
-           "GMR-DMP (lambda=0)": "tab:orange", "TLFSD": "tab:purple", ORACLE: "k"}
+           "GMR-DMP (lambda=0)": "tab:orange", "TLFSD": "tab:purple", ORACLE: "k",
+           DETOUR: "tab:cyan"}
 
 
 def _draw_case(ax, plt, d, methods):
