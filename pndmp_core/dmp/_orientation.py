@@ -32,18 +32,23 @@ import math
 
 import numpy as np
 
-from ..validation import check_array, check_scalar
+from scipy.signal import savgol_filter
+
+from ..validation import check_array, check_option, check_scalar
 from ._canonical import phase
-from ._forcing import _UNIFORM_RTOL, differentiate
+from ._forcing import _UNIFORM_RTOL, _savgol_window, differentiate
 from ._quaternion import (check_quaternions, make_sign_continuous, orientation_error,
                           quaternion_conjugate, quaternion_distance, quaternion_multiply)
 from ._settings import DMPSettings
 
-__all__ = ["ORIENTATION_INTEGRATORS", "OrientationForcingSamples", "OrientationRolloutResult",
-           "angular_velocities", "extract_orientation_forcing", "orientation_rollout"]
+__all__ = ["EDGE_MODES", "ORIENTATION_INTEGRATORS", "OrientationForcingSamples",
+           "OrientationRolloutResult", "angular_velocities", "extract_orientation_forcing",
+           "orientation_rollout"]
 
 # Normalised times within this of 1 count as x = 1 (the end of the nominal movement).
 _END_ATOL = 1e-9
+#: How the Savitzky-Golay derivatives treat the first and last samples (``edges``).
+EDGE_MODES = ("mirror", "interp")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -75,11 +80,12 @@ class OrientationForcingSamples:
     duration: float
 
 
-def angular_velocities(x, quaternions, settings):
+def angular_velocities(x, quaternions, settings, *, edges="mirror"):
     r"""World-frame angular velocity and acceleration of an orientation path, normalised time.
 
     The components of the sign-continuous quaternions are differentiated like positions
-    (:func:`~pndmp_core.dmp.differentiate`: ``settings.differentiator``), then
+    (``settings.differentiator``, window and order; see
+    :func:`~pndmp_core.dmp.differentiate`), except at the ends with ``edges="mirror"``, then
     :math:`\eta = 2\, \mathrm{vec}(q' \otimes \bar q)` and
     :math:`\eta' = 2\, \mathrm{vec}(q'' \otimes \bar q)` (exact for a unit-norm path, since
     :math:`q' \otimes \bar q'` is real; the vector part also discards any error of the
@@ -92,6 +98,12 @@ def angular_velocities(x, quaternions, settings):
     quaternions : ndarray of shape (n_samples, 4)
         Unit, sign-continuous quaternions in ROS order (x, y, z, w).
     settings : DMPSettings
+    edges : {"mirror", "interp"}, default="mirror"
+        Savitzky-Golay only: ``"mirror"`` reflects the path about its first and last samples
+        (``savgol_filter(mode="mirror")``: a demonstration at rest there, as a DMP starts and
+        settles); ``"interp"`` fits the end windows' polynomials, the positions' choice, whose
+        second derivative at the last sample has 5 times the centre's noise gain
+        (docs/decisions.md, "Orientation: a quaternion DMP on the positions' phase").
 
     Returns
     -------
@@ -99,13 +111,20 @@ def angular_velocities(x, quaternions, settings):
         :math:`\eta = T \omega` (rad per unit normalised time) and :math:`\eta'`
         (rad per unit normalised time^2).
     """
-    d1, d2 = differentiate(x, quaternions, settings)
+    if settings.differentiator == "savgol" and edges == "mirror":
+        window, order = _savgol_window(x.shape[0], settings)
+        delta = (x[-1] - x[0]) / (x.shape[0] - 1)
+        d1, d2 = (savgol_filter(quaternions, window, order, deriv=k, delta=delta, axis=0,
+                                mode="mirror") for k in (1, 2))
+    else:
+        d1, d2 = differentiate(x, quaternions, settings)
     conj = quaternion_conjugate(quaternions)
     eta = 2.0 * quaternion_multiply(d1, conj)[:, :3]
     return eta, 2.0 * quaternion_multiply(d2, conj)[:, :3]
 
 
-def extract_orientation_forcing(times, quaternions, settings=None, *, start=None, goal=None):
+def extract_orientation_forcing(times, quaternions, settings=None, *, start=None, goal=None,
+                                edges="mirror"):
     r"""Orientation forcing term of a demonstration, :math:`f_m` and :math:`s_m f_m`.
 
     .. math:: s_m f_m = \eta'_m - K\, 2 \log(g \otimes \bar q_m) + D\, \eta_m
@@ -127,6 +146,8 @@ def extract_orientation_forcing(times, quaternions, settings=None, *, start=None
     start, goal : array-like of shape (4,), optional
         :math:`q_0` and :math:`g`, unit quaternions (x, y, z, w); default the first and last
         orientations.
+    edges : {"mirror", "interp"}, default="mirror"
+        End treatment of the Savitzky-Golay derivatives (see :func:`angular_velocities`).
 
     Returns
     -------
@@ -137,11 +158,12 @@ def extract_orientation_forcing(times, quaternions, settings=None, *, start=None
     ValueError
         Fewer than 3 samples, a shape that is not (n_samples, 4), a number of quaternions that
         differs from the number of times, non-unit quaternions, non-increasing or (for
-        ``"savgol"``) non-uniform times, NaN/inf.
+        ``"savgol"``) non-uniform times, NaN/inf, an unknown ``edges``.
     """
     settings = DMPSettings() if settings is None else settings
     if not isinstance(settings, DMPSettings):
         raise TypeError(f"settings must be a DMPSettings, got {type(settings).__name__}.")
+    check_option(edges, "edges", EDGE_MODES)
     times = check_array(times, "times", ndim=1, min_rows=3)
     q = check_quaternions(quaternions, "quaternions")
     if q.shape[0] != times.shape[0]:
@@ -164,7 +186,7 @@ def extract_orientation_forcing(times, quaternions, settings=None, *, start=None
     duration = float(times[-1] - times[0])
     x = (times - times[0]) / duration
     x[-1] = 1.0
-    eta, eta_prime = angular_velocities(x, q, settings)
+    eta, eta_prime = angular_velocities(x, q, settings, edges=edges)
     applied = (eta_prime - settings.stiffness * orientation_error(goal, q)
                + settings.effective_damping * eta)
     s = phase(x, settings.alpha_s)

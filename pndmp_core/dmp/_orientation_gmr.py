@@ -20,7 +20,8 @@ from ..gmr import gmr_condition
 from ..mixture import PNGaussianMixture
 from ..validation import check_is_fitted, check_option, check_scalar
 from ._canonical import phase
-from ._orientation import _END_ATOL, extract_orientation_forcing, orientation_rollout
+from ._orientation import (_END_ATOL, EDGE_MODES, extract_orientation_forcing,
+                           orientation_rollout)
 from ._quaternion import check_quaternions, mean_quaternion
 from ._settings import DMPSettings
 
@@ -49,6 +50,10 @@ class OrientationGMR:
         Initialisation of EM (``"phase_bins"`` is deterministic).
     random_state : None, int or Generator, default=None
         Seed of the k-means++ draw (k-means initialisations only).
+    edges : {"mirror", "interp"}, default="mirror"
+        End treatment of the Savitzky-Golay derivatives at extraction (see
+        :func:`~pndmp_core.dmp.angular_velocities`); ``"interp"`` is the positions' choice,
+        kept to compare.
 
     Attributes
     ----------
@@ -75,7 +80,7 @@ class OrientationGMR:
     """
 
     def __init__(self, n_components=10, *, force_target="applied", reg=1e-6, tol=1e-6,
-                 max_iter=200, init="phase_bins", random_state=None):
+                 max_iter=200, init="phase_bins", random_state=None, edges="mirror"):
         self.n_components = n_components
         self.force_target = force_target
         self.reg = reg
@@ -83,6 +88,7 @@ class OrientationGMR:
         self.max_iter = max_iter
         self.init = init
         self.random_state = random_state
+        self.edges = edges
 
     def _samples(self, times, orientations, name):
         """Force samples, starts and goals of demonstrations given as times and quaternions."""
@@ -94,7 +100,7 @@ class OrientationGMR:
         samples, starts, goals = [], [], []
         for i, (t, q) in enumerate(zip(times, orientations)):
             q = check_quaternions(q, f"{name}[{i}]")
-            forcing = extract_orientation_forcing(t, q, self.settings_)
+            forcing = extract_orientation_forcing(t, q, self.settings_, edges=self.edges)
             target = forcing.applied if self.force_target == "applied" else forcing.force
             samples.append(np.column_stack([forcing.phase, target]))
             starts.append(forcing.start)
@@ -127,6 +133,7 @@ class OrientationGMR:
         """
         check_scalar(self.n_components, "n_components", kind=numbers.Integral, low=1)
         check_option(self.force_target, "force_target", _FORCE_TARGETS)
+        check_option(self.edges, "edges", EDGE_MODES)
         settings = DMPSettings() if settings is None else settings
         if not isinstance(settings, DMPSettings):
             raise TypeError(f"settings must be a DMPSettings, got {type(settings).__name__}.")
@@ -227,7 +234,7 @@ class OrientationGMR:
         """Hyperparameters as a dict."""
         return {name: getattr(self, name) for name in
                 ("n_components", "force_target", "reg", "tol", "max_iter", "init",
-                 "random_state")}
+                 "random_state", "edges")}
 
     def to_dict(self):
         """The fitted state as a JSON-able dict (floats exact in their shortest repr)."""

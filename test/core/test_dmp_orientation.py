@@ -47,7 +47,7 @@ def deg(q, ref):
 def test_about_one_axis_it_is_the_position_dmp_of_the_angle():
     t, q = turn(wobble=0.0)
     theta = angle_from(q, DOWN)
-    forcing = extract_orientation_forcing(t, q)
+    forcing = extract_orientation_forcing(t, q, edges="interp")     # the positions' edges
     reference = extract_forcing(t, theta[:, None])
     x, total = t / 2.0, np.deg2rad(90.0)
     exact = (total * (60 * x - 180 * x**2 + 120 * x**3)                 # theta''
@@ -56,6 +56,10 @@ def test_about_one_axis_it_is_the_position_dmp_of_the_angle():
     # both differentiate with Savitzky-Golay 11/4: the same edge error, 2e-3 of a peak of 157
     assert_allclose(forcing.applied @ AXIS, exact, rtol=0, atol=5e-3)
     assert_allclose(forcing.applied @ AXIS, reference.applied[:, 0], rtol=0, atol=1e-4)
+    # mirrored edges (the default): the same inside, biased by the jerk at the two ends
+    mirrored = extract_orientation_forcing(t, q).applied @ AXIS
+    assert_allclose(mirrored[5:-5], forcing.applied[5:-5] @ AXIS, rtol=0, atol=1e-10)
+    assert_allclose(mirrored, exact, rtol=0, atol=0.5)                  # measured 0.34
     assert np.max(np.abs(forcing.applied - np.outer(forcing.applied @ AXIS, AXIS))) < 1e-9
     assert_allclose(forcing.phase, reference.phase, rtol=1e-15)
     exact = rollout([0.0], theta[-1:], t, reference.applied).position[:, 0]
@@ -117,7 +121,7 @@ def test_angular_velocity_is_the_demonstrations():
     result = orientation_rollout(q[0], q[-1], t, forcing.applied)
     x = t / 2.0
     expected = np.deg2rad(90.0) * (30 * x**2 - 60 * x**3 + 30 * x**4) / 2.0
-    assert_allclose(result.angular_velocity, np.outer(expected, AXIS), rtol=0, atol=2e-4)
+    assert_allclose(result.angular_velocity, np.outer(expected, AXIS), rtol=0, atol=5e-4)
 
 
 def test_splitting_is_second_order_and_euler_first():
@@ -158,6 +162,19 @@ def test_initial_velocity_is_used():
     assert deg(spun.orientation[5], q[5]) > 0.1
 
 
+def test_mirrored_edges_damp_the_noise_of_the_end_samples():
+    """Savitzky-Golay 11/4's second derivative at the last sample has 5x the centre's noise
+    gain; mirrored edges give the end samples the centre's (docs/decisions.md)."""
+    t, q = turn(wobble=0.0)
+    rng = np.random.default_rng(0)
+    noisy = quaternion_multiply(quaternion_exp(0.5 * np.deg2rad(0.1) * rng.normal(size=(200, 3))),
+                                q)
+    clean = extract_orientation_forcing(t, q).applied
+    spread = {e: np.abs(extract_orientation_forcing(t, noisy, edges=e).applied - clean)[-5:].max()
+              for e in ("mirror", "interp")}
+    assert spread["mirror"] < 0.5 * spread["interp"], spread
+
+
 def test_gradient_differentiator_takes_non_uniform_times():
     t, q = turn(n=400)
     keep = np.sort(np.random.default_rng(0).choice(np.arange(1, 399), 200, replace=False))
@@ -181,6 +198,7 @@ def test_gradient_differentiator_takes_non_uniform_times():
      "times must be strictly increasing, got a step of 0.0 at index 0."),
     (dict(goal=[0.0, 0.0, 0.0, 3.0]),
      "goal must be a unit quaternion (x, y, z, w), got norm 3.0."),
+    (dict(edges="reflect"), "edges must be one of 'mirror', 'interp', got 'reflect'."),
 ])
 def test_extraction_errors(change, msg):
     t, q = turn()

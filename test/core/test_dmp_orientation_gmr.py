@@ -40,7 +40,9 @@ def deg(q, ref):
 @pytest.fixture(scope="module")
 def fitted():
     times, quats = family()
-    return OrientationGMR(10).fit(times, quats), times, quats
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")              # EM reaches max_iter on these samples
+        return OrientationGMR(10).fit(times, quats), times, quats
 
 
 def test_one_demonstration_is_reproduced_closely():
@@ -153,6 +155,9 @@ def test_hyperparameters_are_checked_at_fit():
         OrientationGMR(2, force_target="s").fit(times, quats)
     with pytest.raises(ValueError, match=re.escape("n_components must be in [1, inf), got 0.")):
         OrientationGMR(0).fit(times, quats)
+    with pytest.raises(ValueError, match=re.escape("edges must be one of 'mirror', 'interp', "
+                                                   "got 'wrap'.")):
+        OrientationGMR(2, edges="wrap").fit(times, quats)
 
 
 def test_an_unfitted_model_says_so():
