@@ -72,6 +72,7 @@ bench: venv
 	$(PY) bench/core.py
 	$(PY) bench/sim.py
 	$(PY) bench/kinematics.py
+	$(PY) bench/orientation.py
 	$(PY) bench/dagger.py
 	$(PY) bench/line_search.py
 	# needs rclpy (the ros extra or a sourced ROS 2 Jazzy): otherwise it says why it skips
