@@ -546,7 +546,7 @@ def _qp_step(u, J, rhs, trust, M, x0=None):
 def minimal_detour(p0, times, clearance, margin, positives=None, *, n_control=N_CONTROL,
                    weight=None, weight_factor=WEIGHT_FACTOR, gradient="analytic",
                    trust_region=None, fd_step=None, clearance_tol=None, xtol=None,
-                   max_iter=200, segments=True, confirm=None, max_confirm=3):
+                   max_iter=200, segments=True, initial=None, confirm=None, max_confirm=3):
     """The smallest smooth offset of ``p0`` that clears the obstacle by ``margin``.
 
     Parameters
@@ -590,6 +590,9 @@ def minimal_detour(p0, times, clearance, margin, positives=None, *, n_control=N_
         ``gradient="analytic"``: check every straight segment between two samples at its
         point nearest each obstacle (as an executor that checks segments does), not only the
         samples.
+    initial : array-like of shape (n_control, D), optional
+        Control points to start from (a previous answer's ``control_points``; its rows 0, 1,
+        K-2 and K-1 are ignored); default 0, the plan itself.
     confirm : callable, optional
         ``confirm(path (n, D)) -> float``: the smallest clearance a trusted checker (the case's
         executor) sees, comparable to ``clearance``'s values; when it is below ``margin`` the
@@ -624,12 +627,18 @@ def minimal_detour(p0, times, clearance, margin, positives=None, *, n_control=N_
     prob = _Problem(p0, times, clearance, gradient, n_control, float(weight),
                     segments, fd_step)
     c = np.zeros((len(prob.free), p0.shape[1]))
+    if initial is not None:
+        initial = np.asarray(initial, float)
+        if initial.shape != (n_control, p0.shape[1]):
+            raise ValueError(f"initial must have shape {(n_control, p0.shape[1])}, got "
+                             f"{initial.shape}.")
+        c = initial[prob.free].copy()
     target = float(margin) + clearance_tol
     n_iter, n_confirm, status = 0, 0, "already_clear"
     v, _, _ = prob.values(c, with_gradient=False)
     confirmed = None
     while True:
-        if np.min(v) < target or status != "already_clear":
+        if np.min(v) < target or status != "already_clear" or initial is not None:
             c, v, n_it, status = _sqp(prob, c, v, target, tr_max, xtol, clearance_tol,
                                       max_iter)
             n_iter += n_it
@@ -739,7 +748,8 @@ DETOUR_3D = dict(trust_region=0.01, fd_step=5e-4, xtol=1e-5, max_iter=40)
 difference of 0.5 mm, a 10 mm trust region, converged at steps below 0.01 mm."""
 
 DETOUR_2D = dict(segments=True)
-"""Solver settings of the 2-D cases: the analytic distance of each segment's nearest point."""
+"""Solver settings of the 2-D cases: the analytic distance of each segment's nearest point
+(then, for a box, of the waypoints: :func:`case_detour`)."""
 
 
 class _Plan:
@@ -774,12 +784,16 @@ def deformation(path, p0):
 def case_detour(case, times=None, p0=None, **solver):
     """:func:`minimal_detour` of an ``ObstacleCase``, confirmed by the case's executor.
 
-    2-D (``case.unit != "m"``): the analytic distance to ``case.shape`` (a circle, or a box by
-    :func:`box_escape_faces`) and the executor's margin (``case.meta["margin"]``), with
-    :data:`DETOUR_2D`. 3-D: the executor's per-sample clearance (``info["clearance"]`` of
-    its rollout) minus nothing, the margin its required clearance, with :data:`DETOUR_3D`.
-    In both, ``confirm`` is the executor's own verdict on the deformed plan (its
-    ``min_clearance``, as the benchmark reads it: clear when >= the required clearance).
+    2-D (``case.unit != "m"``): the analytic distance to ``case.shape`` (a circle, or a box
+    left by :func:`box_escape_faces`) and the executor's margin (``case.meta["margin"]``), with
+    :data:`DETOUR_2D`: every segment checked at its point nearest the obstacle. A box's
+    executor checks the waypoints only (``BoxObstacleExecutor``), so there the answer is then
+    refined with the waypoints' constraints alone, from the segments' answer (the samples'
+    problem started from zero ends in worse local minima on deep boxes; the refinement can
+    only lower ``J``). 3-D: the executor's per-sample clearance (``info["clearance"]`` of its
+    rollout), the margin its required clearance, with :data:`DETOUR_3D`. In both,
+    ``confirm`` is the executor's own verdict on the deformed plan (its ``min_clearance``, as
+    the benchmark reads it: clear when >= the required clearance).
     """
     if p0 is None:
         times, p0 = lambda0_plan(case)
@@ -797,18 +811,34 @@ def case_detour(case, times=None, p0=None, **solver):
             return float(executor.execute(_Plan(times, path)).min_clearance)
 
         kwargs = dict(DETOUR_3D, gradient="fd")
-    else:
-        margin = float(case.meta.get("margin", getattr(executor, "margin", 0.0)))
-        clearance = ObstacleClearance(case.shape, plan=p0)
+        kwargs.update(solver)
+        return minimal_detour(p0, times, clearance, margin, case.positives, confirm=confirm,
+                              **kwargs)
+    margin = float(case.meta.get("margin", getattr(executor, "margin", 0.0)))
+    clearance = ObstacleClearance(case.shape, plan=p0)
 
-        def confirm(path):
-            out = executor.execute(_Plan(times, path))
-            return float(out.min_clearance) - required + margin
+    def confirm(path):
+        out = executor.execute(_Plan(times, path))
+        return float(out.min_clearance) - required + margin
 
-        kwargs = dict(DETOUR_2D, gradient="analytic")
+    kwargs = dict(DETOUR_2D, gradient="analytic")
     kwargs.update(solver)
-    return minimal_detour(p0, times, clearance, margin, case.positives, confirm=confirm,
-                          **kwargs)
+    res = minimal_detour(p0, times, clearance, margin, case.positives, confirm=confirm,
+                         **kwargs)
+    if case.shape.get("kind") == "box" and res.cleared and res.deformation > 0 \
+            and "segments" not in solver:
+        kwargs["segments"] = False
+        fine = minimal_detour(p0, times, clearance, margin, case.positives, confirm=confirm,
+                              initial=res.control_points, **kwargs)
+        if fine.cleared and fine.objective <= res.objective:
+            fine.n_iter += res.n_iter
+            fine.n_evaluations += res.n_evaluations
+            fine.solve_time += res.solve_time
+            return fine
+        res.n_iter += fine.n_iter
+        res.n_evaluations += fine.n_evaluations
+        res.solve_time += fine.solve_time
+    return res
 
 
 def detour_method(case, *, max_iter, report, name=DETOUR):

@@ -247,6 +247,18 @@ def test_a_plan_already_clear_is_not_moved():
     assert res.clearance == pytest.approx(0.4, abs=1e-9)
 
 
+def test_a_warm_start_from_the_answer_stays_there():
+    res = _solve(CIRCLE)
+    again = _solve(CIRCLE, initial=res.control_points)
+    assert again.cleared and again.objective <= res.objective * (1 + 1e-9)
+    assert np.max(np.abs(again.path - res.path)) < 1e-4
+    # waypoints only, from the segments' answer: the corners' segments may cut, J only falls
+    box = _solve(BOX)
+    samples = _solve(BOX, segments=False, initial=box.control_points)
+    assert samples.objective <= box.objective * (1 + 1e-9)
+    assert ObstacleClearance(BOX)(samples.path)[0].min() - MARGIN >= 0.0
+
+
 def test_two_solves_are_equal():
     a, b = _solve(CIRCLE), _solve(CIRCLE)
     assert np.max(np.abs(a.path - b.path)) <= 1e-13
