@@ -57,15 +57,18 @@ fuzz: venv
 	    -n $(TEST_WORKERS) --dist loadfile -m hypothesis test
 
 # the paper's headline experiment in simulation (detect, plan, DAgger until the bottle is
-# moved without a collision), the letters demo, then the ROS nodes over DDS (pndmp demo ros);
+# moved without a collision), the ROS nodes over DDS (pndmp demo ros), then the letters demo;
 # --force: `make demo` may be re-run
 demo: venv
 	$(VENV)/bin/pndmp demo grasp --out $(OUT)/demo/grasp --force
-	$(VENV)/bin/pndmp demo letters --out $(OUT)/demo/letters --force
 	# the ROS system: four nodes over loopback DDS (skipped, with the reason, without rclpy)
 	@if $(PY) -c "import rclpy" 2>/dev/null; then \
 	    $(VENV)/bin/pndmp demo ros --out $(OUT)/demo/ros --force; \
 	else echo "make demo: pndmp demo ros skipped: rclpy is not installed ($(ROS_NOTE))"; fi
+	# the letters (third-party data: ../shared, the cache, or downloaded once)
+	@if $(VENV)/bin/pndmp data letters --quiet --if-missing; then \
+	    $(VENV)/bin/pndmp demo letters --out $(OUT)/demo/letters --force; \
+	else echo "make demo: pndmp demo letters skipped: no 2D letters data (see above)"; fi
 
 bench: venv
 	$(PY) -m pip install --quiet $(PIP_CONSTRAINTS) -e ".[$(EXTRAS)$(ROS_EXTRAS),bench]"

@@ -246,3 +246,15 @@ def test_convert_rejects_other_files(tmp_path):
         convert_letter_mat(io.BytesIO(buf.getvalue()))
     with pytest.raises(ValueError, match="not a MATLAB file"):
         convert_letter_mat(io.BytesIO(b"not a mat file at all"))
+
+
+def test_cli_if_missing_downloads_only_what_load_letters_cannot_find(server, tmp_path,
+                                                                     no_folder, run_cli):
+    code, out, err = run_cli("data", "letters", "--data-home", tmp_path, "--url", server.url,
+                             "--if-missing", "--quiet")
+    assert code == 0 and len(server.requests) == 1          # nothing found: downloaded
+    code, out, err = run_cli("data", "letters", "--data-home", tmp_path, "--url", server.url,
+                             "--if-missing")
+    assert code == 0 and out == f"2D letters: found in {tmp_path / '2Dletters'}, nothing " \
+                                "downloaded\n"
+    assert len(server.requests) == 1                        # found: no request
