@@ -685,7 +685,8 @@ def _sqp(prob, c, v, target, tr_max, xtol, clearance_tol, max_iter):
     dim = c.shape[1]
     feas_tol = 0.5 * clearance_tol
     v, g, W = prob.values(c, with_gradient=True, base=v)
-    scale = max(target - float(np.min(v)), clearance_tol)    # variables: c = scale * M u
+    # variables c = scale * M u, u of order 1: the deficit, or the offset's size (warm start)
+    scale = max(target - float(np.min(v)), np.sqrt(prob.objective(c)), clearance_tol)
     trust = min(tr_max, 2.0 * scale)
     u = (solve_triangular(prob.M, c, lower=False) / scale).T.ravel()     # (D nf,) dim-major
     f = prob.objective(c)
@@ -781,11 +782,23 @@ def deformation(path, p0):
     return float(np.sqrt(np.mean(np.sum((path - np.asarray(p0, float)) ** 2, axis=1))))
 
 
+def _executor_obstacles(executor, shape):
+    """The 2-D obstacles as the executor holds them (circles' ``centers``/``radii``, boxes'
+    ``lows``/``highs``), else the case's drawing ``shape``."""
+    if hasattr(executor, "centers") and hasattr(executor, "radii"):
+        return [dict(kind="circle", center=c, radius=float(r))
+                for c, r in zip(np.asarray(executor.centers), np.asarray(executor.radii))]
+    if hasattr(executor, "lows") and hasattr(executor, "highs"):
+        return [dict(kind="box", lo=lo, hi=hi)
+                for lo, hi in zip(np.asarray(executor.lows), np.asarray(executor.highs))]
+    return [shape]
+
+
 def case_detour(case, times=None, p0=None, **solver):
     """:func:`minimal_detour` of an ``ObstacleCase``, confirmed by the case's executor.
 
-    2-D (``case.unit != "m"``): the analytic distance to ``case.shape`` (a circle, or a box
-    left by :func:`box_escape_faces`) and the executor's margin (``case.meta["margin"]``), with
+    2-D (``case.unit != "m"``): the analytic distance to the executor's circles or boxes
+    (those left by :func:`box_escape_faces`) and its margin, with
     :data:`DETOUR_2D`: every segment checked at its point nearest the obstacle. A box's
     executor checks the waypoints only (``BoxObstacleExecutor``), so there the answer is then
     refined with the waypoints' constraints alone, from the segments' answer (the samples'
@@ -814,8 +827,9 @@ def case_detour(case, times=None, p0=None, **solver):
         kwargs.update(solver)
         return minimal_detour(p0, times, clearance, margin, case.positives, confirm=confirm,
                               **kwargs)
-    margin = float(case.meta.get("margin", getattr(executor, "margin", 0.0)))
-    clearance = ObstacleClearance(case.shape, plan=p0)
+    margin = float(getattr(executor, "margin", case.meta.get("margin", 0.0)))
+    obstacles = _executor_obstacles(executor, case.shape)
+    clearance = ObstacleClearance(obstacles, plan=p0)
 
     def confirm(path):
         out = executor.execute(_Plan(times, path))
@@ -825,7 +839,7 @@ def case_detour(case, times=None, p0=None, **solver):
     kwargs.update(solver)
     res = minimal_detour(p0, times, clearance, margin, case.positives, confirm=confirm,
                          **kwargs)
-    if case.shape.get("kind") == "box" and res.cleared and res.deformation > 0 \
+    if any(ob["kind"] == "box" for ob in obstacles) and res.cleared and res.deformation > 0 \
             and "segments" not in solver:
         kwargs["segments"] = False
         fine = minimal_detour(p0, times, clearance, margin, case.positives, confirm=confirm,
