@@ -15,6 +15,10 @@
     frame_id: "world"
     # model file loaded at start if present (the collector saves here) [path]
     model_path: "~/.ros/pndmp/model.json"
+    # guarded: the DAgger loop's guard per request (the smallest lambda that clears the stored contacts near the plan, within the shape bound; lambda = 0 where none is near); fixed: every plan at negative_weight
+    plan_mode: "guarded"
+    # guarded: stored contacts farther than this from a request's lambda = 0 plan are ignored [m]
+    constraint_radius: 0.05
 
 /**/demo_collector:
   ros__parameters:

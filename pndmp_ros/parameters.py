@@ -59,6 +59,14 @@ PARAMETERS = {
         _FRAME,
         ParamSpec("model_path", "~/.ros/pndmp/model.json",
                   "model file loaded at start if present (the collector saves here)", "path"),
+        ParamSpec("plan_mode", "guarded", "guarded: the DAgger loop's guard per request (the "
+                                          "smallest lambda that clears the stored contacts "
+                                          "near the plan, within the shape bound; lambda = 0 "
+                                          "where none is near); fixed: every plan at "
+                                          "negative_weight"),
+        ParamSpec("constraint_radius", 0.05, "guarded: stored contacts farther than this from "
+                                             "a request's lambda = 0 plan are ignored", "m",
+                  0.0, 10.0),
     ),
     "demo_collector": (
         ParamSpec("data_dir", "~/.ros/pndmp",

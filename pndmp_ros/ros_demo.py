@@ -199,11 +199,13 @@ def ros_demo(out_dir=None, *, seed=0, depth=0.008, max_cycles=6, namespace="pndm
 def _wait_installed(system, version, timeout=30.0):
     """Wait until the trajectory server logged that it installed model ``version``.
 
-    The collector answers ``retrain`` once the model is saved and published; the server gets
-    it over DDS a few milliseconds later, and a ``plan`` called in between would still use
-    the old model. A user sees the server's log line; the demo waits for it.
+    The collector answers ``retrain`` once the model (and its stored contacts, the
+    ``constraints``) are saved and published; the server gets them over DDS a few
+    milliseconds later, and a ``plan`` called in between would still use the old ones. A user
+    sees the server's log lines; the demo waits for them.
     """
     server = system.processes["trajectory_server"]
-    if not server.wait_for(rf"model {version} installed", timeout):
+    if not (server.wait_for(rf"model {version} installed", timeout)
+            and server.wait_for(rf"constraints of retrain {version}:", timeout)):
         raise RuntimeError(f"the trajectory server did not install model {version} within "
                            f"{timeout:g} s:\n{server.output}")

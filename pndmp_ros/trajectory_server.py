@@ -30,14 +30,15 @@ class TrajectoryServer(CoreNode):
         self.core = TrajectoryServerCore(
             self.factory, frame_id=p["frame_id"], negative_weight=p["negative_weight"],
             duration=p["duration"], n_points=p["n_points"], log=self.get_logger(),
+            plan_mode=p["plan_mode"], constraint_radius=p["constraint_radius"],
             publish=self.publish, subscriber_count=self.subscriber_count)
         self.core.load_model_file(p["model_path"])
         self.wire("trajectory_server", self.core, p)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._on_parameters_set)
         self.get_logger().info(
-            f"ready: model {self.core.model_version or 'none yet'}, negative_weight "
-            f"{self.core.negative_weight:g}")
+            f"ready: model {self.core.model_version or 'none yet'}, plan_mode "
+            f"{self.core.plan_mode}, negative_weight {self.core.negative_weight:g}")
 
     def destroy_node(self):
         """Stop the ``planned_path`` thread, then destroy the node."""

@@ -42,9 +42,12 @@ from ._negatives import informative_negative
 from ._targets import (FailureRegion, TargetNegatives, bump_response, force_bump,
                        project_normals, response_coefficient, response_efficiency,
                        target_negatives_for)
+from ._transfer import StoredContacts, constraints_for_plan
 from ._types import Contact, DaggerResult, Executor, IterationRecord, Outcome
 
 __all__ = [
+    "StoredContacts",
+    "constraints_for_plan",
     "Contact",
     "Outcome",
     "Executor",

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import dataclasses
+import json
 import logging
 import os
 import threading
@@ -453,10 +454,39 @@ class DemoCollectorCore:
         base.partial_fit(negatives=self.target_negatives(base, rows), replace_negatives=True)
         return base, how
 
+    def stored_contacts(self):
+        """The negative rollouts' contacts as :class:`pndmp_core.dagger.StoredContacts`.
+
+        Each contact's tip position is the rollout's sample at the contact (its ``index``);
+        the margin is ``target_margin``. What the plan service's guard plans against.
+        """
+        from pndmp_core.dagger import StoredContacts
+
+        tips, normals, depths = [], [], []
+        _, neg_rows = self.store.labelled()
+        for row in neg_rows:
+            if row.source != "rollout":
+                continue
+            for c in row.contacts:
+                index = int(c.get("index", -1))
+                if 0 <= index < len(row.points) and float(c.get("depth", 0.0)) > 0:
+                    tips.append(row.points[index])
+                    normals.append(c["normal"])
+                    depths.append(float(c["depth"]))
+        dims = 3 if not tips else len(tips[0])
+        return StoredContacts(np.reshape(tips, (len(tips), dims)),
+                              np.reshape(normals, (len(tips), dims)), depths,
+                              margin=self.target_margin)
+
     def _emit_model(self, text):
         for listener in list(self.model_listeners):
             listener(text)
         if self.publish is not None and self.factory is not None:
+            # the constraints first: a server that has the new model has them too
+            self._constraints_seq = getattr(self, "_constraints_seq", 0) + 1
+            data = dict(self.stored_contacts().to_json(), retrain=self._constraints_seq)
+            self.publish("constraints", self.factory.make("std_msgs/msg/String",
+                                                          data=json.dumps(data)))
             self.publish("model", self.factory.make("std_msgs/msg/String", data=text))
 
     # ------------------------------------------------------------------ markers

@@ -87,10 +87,23 @@ class TrajectoryServerCore:
     subscriber_count : callable or None
         ``subscriber_count(endpoint_name) -> int``; when given, a plan is published only while
         ``"planned_path"`` has a subscriber (held otherwise). None publishes every plan.
+    plan_mode : {"fixed", "guarded"}, default="fixed"
+        ``fixed``: every plan at ``negative_weight``. ``guarded`` (the node's default): the
+        DAgger loop's guard per request (:func:`pndmp_core.dagger.guard_line_search`, one
+        implementation for both): the stored contacts (``constraints``, from the collector)
+        near the request's own lambda = 0 plan become constraints, and the plan is the
+        smallest lambda that clears them within the shape bound; with no contact near, the
+        lambda = 0 plan.
+    constraint_radius : float, default=0.05
+        Guarded mode: contacts farther than this from the request's lambda = 0 plan are
+        ignored, m.
+    settings : TargetLoopSettings, optional
+        The guard's settings (shape bound, window, grid); the loop's defaults when None.
     """
 
     def __init__(self, factory=None, *, frame_id="world", negative_weight=0.5, duration=0.0,
-                 n_points=0, log=None, publish=None, subscriber_count=None):
+                 n_points=0, log=None, publish=None, subscriber_count=None, plan_mode="fixed",
+                 constraint_radius=0.05, settings=None):
         self.factory = factory
         wanted = None if subscriber_count is None else (
             lambda: subscriber_count("planned_path") > 0)
@@ -108,6 +121,34 @@ class TrajectoryServerCore:
         if reason:
             raise ValueError(reason)
         self.negative_weight = float(negative_weight)
+        if plan_mode not in ("fixed", "guarded"):
+            raise ValueError(f"plan_mode must be 'fixed' or 'guarded', got {plan_mode!r}.")
+        self.plan_mode = plan_mode
+        self.constraint_radius = float(constraint_radius)
+        from pndmp_core.dagger import StoredContacts, TargetLoopSettings
+
+        self.settings = TargetLoopSettings() if settings is None else settings
+        self.contacts = StoredContacts(np.zeros((0, 3)), np.zeros((0, 3)), [])
+        self.contacts_retrain = 0
+
+    def set_constraints_json(self, text):
+        """Install the collector's stored contacts (the ``constraints`` JSON); their count."""
+        from pndmp_core.dagger import StoredContacts
+
+        data = json.loads(text)
+        self.contacts = StoredContacts.from_json(data)
+        self.contacts_retrain = int(data.get("retrain", 0))
+        self.log.info(f"constraints of retrain {self.contacts_retrain}: {len(self.contacts)} "
+                      f"stored contacts, margin {self.contacts.margin * 1000:g} mm")
+        return len(self.contacts)
+
+    def on_constraints(self, msg):
+        """std_msgs/String on ``constraints`` (latched)."""
+        try:
+            return self.set_constraints_json(msg.data)
+        except ValueError as exc:
+            self.log.error(f"constraints refused, the old ones kept: {exc}")
+            return None
 
     # ------------------------------------------------------------------ the model
     @property
@@ -217,10 +258,14 @@ class TrajectoryServerCore:
             if getattr(loaded.model, "orientation_", None) is not None:
                 extra = {"start_orientation": _given(start_orientation),
                          "goal_orientation": _given(goal_orientation)}
-            traj = loaded.model.generate(
-                start, goal, duration=self.duration if self.duration > 0 else None,
-                n_points=self.n_points if self.n_points > 0 else None,
-                negative_weight=self.negative_weight, **extra)
+            duration = self.duration if self.duration > 0 else None
+            n_points = self.n_points if self.n_points > 0 else None
+            lam, note, traj = self.negative_weight, "", None
+            if self.plan_mode == "guarded":
+                lam, note, traj = self._guard(loaded.model, start, goal, duration, n_points)
+            if traj is None or extra:
+                traj = loaded.model.generate(start, goal, duration=duration,
+                                             n_points=n_points, negative_weight=lam, **extra)
             if getattr(traj, "orientation", None) is not None:
                 q = traj.orientation
         except (BadInput, ValueError, TypeError, FloatingPointError) as exc:
@@ -229,10 +274,31 @@ class TrajectoryServerCore:
             return PlanResult(False, "plan failed: the model produced non-finite positions",
                               model_version=loaded.version)
         return PlanResult(True, f"{len(traj.t)} poses over {traj.duration:.3f} s with model "
-                                f"{loaded.version} at negative_weight "
-                                f"{self.negative_weight:g}",
+                                f"{loaded.version} at negative_weight {lam:g}{note}",
                           times=traj.t, positions=traj.position, orientation=q,
                           model_version=loaded.version)
+
+    def _guard(self, model, start, goal, duration, n_points):
+        """Guarded mode: ``(lambda, note, plan or None)`` for one request (class docstring)."""
+        from pndmp_core.dagger import constraints_for_plan, guard_line_search
+
+        if len(self.contacts) == 0 or getattr(model, "negative_weight", 0) == 0:
+            return 0.0, " (guarded: no stored contact)", None
+        first = model.generate(start, goal, duration=duration, n_points=n_points,
+                               negative_weight=0.0)
+        p0 = np.asarray(first.position, float)[:int(first.end_index) + 1]
+        constraints = constraints_for_plan(p0, self.contacts, radius=self.constraint_radius,
+                                           need_factor=self.settings.need_factor)
+        if len(constraints) == 0:
+            return 0.0, " (guarded: no stored contact near this plan)", first
+        step = guard_line_search(model, start, goal, constraints, self.settings, p0=p0,
+                                 duration=duration, n_points=n_points)
+        record = step.record
+        limited = f", {record.limited_by}" if record.limited_by else ""
+        return float(step.negative_weight), (
+            f" (guarded: {len(constraints)} contacts near, min slack "
+            f"{record.min_slack * 1000:.1f} mm, shape {record.shape_to_p0 * 1000:.1f} mm of "
+            f"bound {record.bound * 1000:.1f} mm{limited})"), step.trajectory
 
     # ------------------------------------------------------------------ messages
     def handle_plan(self, request, now):

@@ -48,6 +48,9 @@ ENDPOINTS = {
                  description="plan a Path from request.start to request.goal"),
         Endpoint("sub", "model", "std_msgs/msg/String", "MODEL", "on_model", group="model",
                  description="PNDMP model (JSON); swapped atomically"),
+        Endpoint("sub", "constraints", "std_msgs/msg/String", "MODEL", "on_constraints",
+                 group="model",
+                 description="the collector's stored contacts (JSON), for the guarded plans"),
         Endpoint("pub", "planned_path", "nav_msgs/msg/Path", "LATCHED",
                  on_matched="on_planned_path_matched",
                  description="every plan served, for RViz (published after the answer, "
@@ -84,6 +87,9 @@ ENDPOINTS = {
                  description="PNEM on all labelled data, warm-started; publishes model"),
         Endpoint("pub", "model", "std_msgs/msg/String", "MODEL",
                  description="the trained model (JSON), latched"),
+        Endpoint("pub", "constraints", "std_msgs/msg/String", "MODEL",
+                 description="the negative rollouts' contacts (tip, normal, depth) and the "
+                             "margin (JSON), latched, published with every model"),
         Endpoint("pub", "demonstrations_markers", "visualization_msgs/msg/MarkerArray",
                  "LATCHED",
                  description="the stored demonstrations for RViz, republished on every "
