@@ -97,6 +97,53 @@ def poses_table(model):
     print()
 
 
+def guard_table(repeats=50):
+    """Print ``TrajectoryServerCore.plan`` times: fixed vs guarded with 0, 10, 50 contacts.
+
+    The model has a lambda path (the benchmark's positives plus one negative: the middle arc
+    pushed 3 cm down); the stored contacts lie along the lambda = 0 plan's first half (normals
+    -z, depth 4 mm, the collector's 3 mm margin), so every one is near the request. Plain
+    ``plan`` (no message building): the guard's cost is the line search's plans.
+    """
+    from pndmp_core.dagger import StoredContacts
+
+    positives = _demos()
+    t, p = positives[2]
+    negative = (t, p - np.outer(np.sin(np.pi * t / t[-1]), [0.0, 0.0, 0.03]))
+    model = PNDMP(n_components=4, negative_weight=0.5, random_state=SEED, n_path_steps=1,
+                  trust_region=None).fit(positives, [negative])
+    first = model.generate(START, GOAL, negative_weight=0.0)
+    p0 = first.position[:first.end_index + 1]          # up to x = 1
+    rows = [("fixed (negative_weight 0.5)", "fixed", 0, True)]
+    rows += [(f"guarded, {k} contacts, {'new' if cold else 'repeated'} request", "guarded",
+              k, cold) for k in (0, 10, 50) for cold in (True, False)]
+    print(f"plan (TrajectoryServerCore.plan, {repeats} requests each), model with a lambda "
+          "path")
+    print(f"{'mode':<42} | {'p50 ms':>7} | {'p99 ms':>7} | {'lambda':>6} | "
+          f"{'p50 / fixed':>11}")
+    print("-" * 86)
+    base = None
+    for name, mode, k, cold in rows:
+        core = TrajectoryServerCore(None, negative_weight=0.5, plan_mode=mode, log=_Quiet())
+        core.set_model(model)
+        if k:       # under the middle of the motion (30-60 % of it), where a detour can lift
+            idx = np.linspace(0.3 * len(p0), 0.6 * len(p0), k).astype(int)
+            core.contacts = StoredContacts(p0[idx], np.tile([0.0, 0.0, -1.0], (k, 1)),
+                                           np.full(k, 0.004), margin=0.003)
+        samples = []
+        for _ in range(repeats):
+            if cold:
+                core._guard_cache.clear()        # every request new to the server
+            t0 = time.perf_counter()
+            result = core.plan(START, GOAL)
+            samples.append(time.perf_counter() - t0)
+        p50, p99, _ = _stats(samples)
+        base = p50 if base is None else base
+        lam = result.message.split("negative_weight ")[1].split()[0]
+        print(f"{name:<42} | {p50:7.2f} | {p99:7.2f} | {lam:>6} | {p50 / base:11.2f}")
+    print()
+
+
 def _wait_for(predicate, timeout):
     deadline = time.monotonic() + timeout
     while not predicate():
@@ -346,6 +393,7 @@ def main(argv=None):
           f"seed {SEED}")
     model = PNDMP(n_components=4, negative_weight=0.0, random_state=SEED).fit(_demos())
     poses_table(model)
+    guard_table()
     try:
         import rclpy  # noqa: F401
     except ImportError as exc:

@@ -26,6 +26,8 @@ from .. import conversions as cv
 from ..validation import BadInput, check_frame, check_point
 from .latest import LatestPublisher
 
+GUARD_CACHE_SIZE = 64    # guarded choices remembered per (model, contacts) for repeated requests
+
 __all__ = ["TrajectoryServerCore", "PlanResult"]
 
 _log = logging.getLogger(__name__)
@@ -130,6 +132,7 @@ class TrajectoryServerCore:
         self.settings = TargetLoopSettings() if settings is None else settings
         self.contacts = StoredContacts(np.zeros((0, 3)), np.zeros((0, 3)), [])
         self.contacts_retrain = 0
+        self._guard_cache = {}          # request -> (lambda, note): the line search's choice
 
     def set_constraints_json(self, text):
         """Install the collector's stored contacts (the ``constraints`` JSON); their count."""
@@ -138,6 +141,7 @@ class TrajectoryServerCore:
         data = json.loads(text)
         self.contacts = StoredContacts.from_json(data)
         self.contacts_retrain = int(data.get("retrain", 0))
+        self._guard_cache = {}
         self.log.info(f"constraints of retrain {self.contacts_retrain}: {len(self.contacts)} "
                       f"stored contacts, margin {self.contacts.margin * 1000:g} mm")
         return len(self.contacts)
@@ -280,10 +284,25 @@ class TrajectoryServerCore:
 
     def _guard(self, model, start, goal, duration, n_points):
         """Guarded mode: ``(lambda, note, plan or None)`` for one request (class docstring)."""
-        from pndmp_core.dagger import constraints_for_plan, guard_line_search
 
         if len(self.contacts) == 0 or getattr(model, "negative_weight", 0) == 0:
             return 0.0, " (guarded: no stored contact)", None
+        # the same request to the same model and contacts gets the same choice: remembered
+        key = (id(model), id(self.contacts), tuple(np.round(start, 9)),
+               tuple(np.round(goal, 9)), duration, n_points)
+        if key in self._guard_cache:
+            lam, note = self._guard_cache[key]
+            return lam, note + " (remembered)", None
+        lam, note, traj = self._guard_search(model, start, goal, duration, n_points)
+        if len(self._guard_cache) >= GUARD_CACHE_SIZE:
+            self._guard_cache.pop(next(iter(self._guard_cache)))
+        self._guard_cache[key] = (lam, note)
+        return lam, note, traj
+
+    def _guard_search(self, model, start, goal, duration, n_points):
+        """One line search of the guard for a request (uncached)."""
+        from pndmp_core.dagger import constraints_for_plan, guard_line_search
+
         first = model.generate(start, goal, duration=duration, n_points=n_points,
                                negative_weight=0.0)
         p0 = np.asarray(first.position, float)[:int(first.end_index) + 1]
