@@ -14,6 +14,7 @@ What a user does, with what the wheels provide (no ``ros2 launch`` needed):
 Each node must exit 0 with no traceback. DDS is on loopback with this worker's own domain
 (test/conftest.py). Under ``CI=true`` a missing rclpy fails this module instead of skipping.
 """
+import re
 import time
 
 import pytest
@@ -50,6 +51,15 @@ def test_the_loop_over_dds_clears_the_unmodelled_pillar(tmp_path):
                                     "sim_bridge": 0, "bottle_detector": 0}, transcript
     _clean({n: open(p).read() for n, p in result["outputs"].items()})
     assert (tmp_path / "demo" / "trajectories.png").stat().st_size > 10_000
+    # the server guarded its own plans (plan_mode guarded, the default): once contacts are
+    # stored, each plan is the line search's choice within the shape bound (or says what
+    # widened it)
+    server_log = open(result["outputs"]["trajectory_server"]).read()
+    guarded = re.findall(r"guarded: \d+ contacts near, min slack (-?[\d.]+) mm, shape "
+                         r"([\d.]+) mm of bound ([\d.]+) mm(, [a-z ]+)?\)", server_log)
+    assert len(guarded) >= len(cycles) - 1, server_log
+    for slack, shape, bound, limited in guarded:
+        assert float(shape) <= float(bound) + 0.05, (shape, bound, limited)
 
 
 def test_two_namespaces_do_not_see_each_other_and_a_double_sigint_is_clean(tmp_path):
