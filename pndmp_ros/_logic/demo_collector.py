@@ -53,6 +53,10 @@ __all__ = ["DemoCollectorCore", "Reply"]
 
 _log = logging.getLogger(__name__)
 
+# the lambda path of a target-mode fit: one PNEM step at tol 1e-6, what the obstacles
+# benchmark measures the target loop with (a refit's cost)
+TARGET_REFIT = {"n_path_steps": 1, "path_tol": 1e-6}
+
 
 @dataclass
 class Reply:
@@ -341,6 +345,25 @@ class DemoCollectorCore:
                                 window=self.negative_window, ramp=self.target_ramp,
                                 margin=self.target_margin)
 
+    @property
+    def fit_params(self):
+        """The ``PNDMP`` parameters of a fresh fit: ``model_params`` over the loop's own.
+
+        In ``target`` mode the model is fitted with what the DAgger target loop sets before it
+        refits (:meth:`pndmp_core.dagger.TargetLoopSettings.model_params`: no trust region)
+        and the lambda path of :data:`TARGET_REFIT`, so that the node trains exactly the model
+        the obstacles benchmark measures for the target loop (``test_ros_collector_retrain``
+        holds the two equal); an explicit ``model_params`` entry wins.
+        """
+        params = {}
+        if self.negative_mode == "target":
+            from pndmp_core.dagger import TargetLoopSettings
+
+            params.update(TARGET_REFIT)
+            params.update(TargetLoopSettings().model_params())
+        params.update(self.model_params)
+        return params
+
     def training_set(self, model=None):
         """``(positives, negatives, positive_ids, negative_ids)`` from the store.
 
@@ -430,7 +453,7 @@ class DemoCollectorCore:
                 warm.partial_fit(positives=new_pos, negatives=new_neg)
                 return warm, (f"warm start, +{len(new_pos)} positives, "
                               f"+{len(new_neg)} negatives")
-        model = PNDMP(**self.model_params).fit(positives, negatives)
+        model = PNDMP(**self.fit_params).fit(positives, negatives)
         return model, "fresh fit"
 
     def _fit_target(self, positives, pos_ids, neg_ids):
@@ -447,7 +470,7 @@ class DemoCollectorCore:
                 how = (f"warm start, +{len(new_pos)} positives, "
                        f"+{len(set(neg_ids) - seen_neg)} negatives")
         if how is None:
-            base = PNDMP(**self.model_params).fit(positives)
+            base = PNDMP(**self.fit_params).fit(positives)
             how = "fresh fit"
         _, neg_rows = self.store.labelled()
         rows = [r for r in neg_rows if r.id in set(neg_ids)]

@@ -94,3 +94,30 @@ def test_unwritable_model_folder_fails_the_retrain(store, factory, tmp_path, pub
     assert "not-a-folder" in reply.message
     assert store.latest_model() is None and _models(published) == []
     assert (tmp_path / "not-a-folder").read_text().startswith("a file")
+
+
+def test_the_node_fits_what_the_obstacles_benchmark_measures_for_the_target_loop(
+        store, factory, tmp_path):
+    """The collector with the node's default parameters fits the model that ``pndmp
+    experiment obstacles`` measures as "PNDMP target": its settings (TARGET_MODEL_SETTINGS)
+    plus what the DAgger loop sets before refitting; only the task's own numbers differ."""
+    from pndmp_core.dagger import TargetLoopSettings
+    from pndmp_core.pndmp import PNDMP
+    from pndmp_experiments.obstacles import TARGET_MODEL_SETTINGS
+    from pndmp_ros.parameters import describe
+
+    node = {name: spec.default for name, spec in describe("demo_collector").items()}
+    collector = DemoCollectorCore(
+        store, model_path=tmp_path / "model.json", factory=factory,
+        model_params={"n_components": node["n_components"],
+                      "negative_weight": node["train_negative_weight"],
+                      "random_state": node["random_seed"]},
+        negative_mode=node["negative_mode"])
+    fitted = PNDMP(**collector.fit_params).get_params()
+    benchmarked = PNDMP(**{**TARGET_MODEL_SETTINGS,
+                           **TargetLoopSettings().model_params()}).get_params()
+    task = {"n_components", "negative_weight", "random_state", "n_points"}
+    differ = {k: (fitted[k], benchmarked[k]) for k in fitted
+              if k not in task and fitted[k] != benchmarked[k]}
+    assert differ == {}, f"the node fits other settings than the benchmark: {differ}"
+    collector.shutdown()
