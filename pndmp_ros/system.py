@@ -451,8 +451,8 @@ class UserClient:
         return {n for n, _ in self.node.get_topic_names_and_types()}
 
     def close(self):
-        """Shut the client down (its context only)."""
+        """Shut the client down (its context only): the spin thread ends before the node goes."""
         self.executor.shutdown()
+        self.thread.join(timeout=5)
         self.node.destroy_node()
         self.rclpy.try_shutdown(context=self.context)
-        self.thread.join(timeout=5)

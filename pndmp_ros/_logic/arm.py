@@ -258,6 +258,29 @@ class ArmExecutorCore:
         return msg
 
 
+STILL_TOLERANCE = 5e-4   # m: a recording's ends closer than this to its first/last pose
+
+
+def trim_still_ends(times, positions, orientations, started, tolerance=STILL_TOLERANCE):
+    """Drop the still samples at both ends of a recording (before and after the motion).
+
+    An operator starts the recording, pauses, guides the arm, pauses and stops it: the
+    samples within ``tolerance`` (m) of the first pose before the motion, and of the last pose
+    after it, are dropped except one at each end, so that the demonstration's timing is the
+    motion's. Returns ``(times from 0, positions, orientations, first stamp)``; a recording
+    that never leaves ``tolerance`` is returned as it is (the motion check refuses it).
+    """
+    moved_from_start = np.linalg.norm(positions - positions[0], axis=1) > tolerance
+    moved_from_end = np.linalg.norm(positions - positions[-1], axis=1) > tolerance
+    if not moved_from_start.any() or not moved_from_end.any():
+        return times, positions, orientations, started
+    lo = max(int(np.argmax(moved_from_start)) - 1, 0)
+    hi = min(len(times) - 1 - int(np.argmax(moved_from_end[::-1])) + 1, len(times) - 1)
+    keep = slice(lo, hi + 1)
+    t = times[keep]
+    return t - t[0], positions[keep], orientations[keep], started + float(times[lo])
+
+
 class DemoRecorder:
     """``record_demonstration`` (std_srvs/SetBool): true starts, false stops and stores.
 
@@ -276,8 +299,9 @@ class DemoRecorder:
     """
 
     def __init__(self, store_demonstration, *, frame_id="world", base_frame="", tip_frame="",
-                 joint_names=(), log=None):
+                 joint_names=(), still_tolerance=STILL_TOLERANCE, log=None):
         self.store_demonstration = store_demonstration
+        self.still_tolerance = float(still_tolerance)
         self.frame_id = str(frame_id)
         self.base_frame, self.tip_frame = str(base_frame), str(tip_frame)
         self.joint_names = tuple(joint_names)
@@ -334,6 +358,8 @@ class DemoRecorder:
         if len(times) < 2:
             return False, (f"recording refused, nothing stored: {len(times)} joint state(s) "
                            "while recording (is joint_states streaming, in this namespace?)")
+        times, positions, orientations, started = trim_still_ends(
+            times, positions, orientations, started, self.still_tolerance)
         extent = float(np.max(np.ptp(positions, axis=0)))
         path = cv.PathArrays(positions=positions, orientations=orientations,
                              stamps=started + times, frame_id=self.frame_id,

@@ -253,3 +253,18 @@ def test_an_identity_or_zero_request_orientation_means_the_demonstrations_mean()
     assert _given((0.0, 0.0, 0.0, 1.0)) is None and _given((0.0, 0.0, 0.0, 0.0)) is None
     assert _given((np.nan, 0.0, 0.0, 1.0)) is None
     np.testing.assert_allclose(_given(2 * DOWN), DOWN)
+
+
+def test_the_still_ends_of_a_recording_are_trimmed(recording, factory, scene, store):
+    scene.reset_robot()
+    q0 = scene.arm_positions()
+    move = q0 + np.outer(np.linspace(0.0, 1.0, 30), [0.5, 0.2, 0.0, -0.3, 0.0, 0.3, 0.0])
+    joints = np.vstack([np.tile(move[0], (10, 1)), move, np.tile(move[-1], (12, 1))])
+    stamps = 5.0 + 0.02 * np.arange(len(joints))
+    answer = _record(recording, factory, scene, joints, stamps)
+    # the motion's 30 samples (its first and last are the still poses: one kept at each end)
+    assert answer.success and "recorded 30 samples" in answer.message, answer.message
+    (row,) = store.list()
+    assert len(row.points) == 30 and row.times[0] == 0.0
+    np.testing.assert_allclose(row.times[-1], 0.02 * 29, atol=1e-9)
+    assert row.stamp == pytest.approx(5.0 + 0.02 * 10)
