@@ -478,7 +478,7 @@ class DemoCollectorCore:
         return base, how
 
     def stored_contacts(self):
-        """The negative rollouts' contacts as :class:`pndmp_core.dagger.StoredContacts`.
+        """Return the negative rollouts' contacts as :class:`pndmp_core.dagger.StoredContacts`.
 
         Each contact's tip position is the rollout's sample at the contact (its ``index``);
         the margin is ``target_margin``. What the plan service's guard plans against.

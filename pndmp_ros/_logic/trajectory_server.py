@@ -284,7 +284,6 @@ class TrajectoryServerCore:
 
     def _guard(self, model, start, goal, duration, n_points):
         """Guarded mode: ``(lambda, note, plan or None)`` for one request (class docstring)."""
-
         if len(self.contacts) == 0 or getattr(model, "negative_weight", 0) == 0:
             return 0.0, " (guarded: no stored contact)", None
         # the same request to the same model and contacts gets the same choice: remembered
