@@ -39,7 +39,7 @@ NODES = ("trajectory_server", "demo_collector", "arm_executor", "sim_bridge")
 
 
 def _trajectory(builder, chain, times, positions, initial, stamp):
-    """The joint trajectory that moves the tip along ``positions`` from ``initial``."""
+    """Build the joint trajectory that moves the tip along ``positions`` from ``initial``."""
     joint_path = chain.inverse_path(positions, DOWN, initial, times=times)
     assert joint_path.success
     return builder.joint_trajectory(joint_path, times, stamp), joint_path.positions[-1]
@@ -55,7 +55,7 @@ def _move(client, builder, chain, times, positions, initial, stamp):
 
 
 def _calibrate(cap, times, joints, depth, tol=2e-5):
-    """Pillar centre at which the joint path goes ``depth`` into it (Newton on y, local sim)."""
+    """Find the pillar centre where the joint path goes ``depth`` into it (Newton on y)."""
     scene, cap = pillar_scene(cap=cap)
     try:
         bridge, y = SimBridgeCore(scene), PILLAR_Y0
