@@ -4,13 +4,20 @@ Every contact a failure reported is kept as a constraint: its waypoint index, th
 plan's position there, an away direction (the projected normal reversed) and a need (its
 depth scaled so the deepest equals the measured clearance deficit, times ``need_factor``).
 After a refit, plans are generated on a lambda grid; a plan is *shape-ok* when its RMSE to
-the lambda = 0 plan outside every failure window is at most the bound; the smallest
-shape-ok lambda that meets every constraint is chosen, else the shape-ok one with the best
-(largest) smallest slack. When that would be the grid's first lambda (0: back to the plan that
-failed, which the loop then repeats) and it is infeasible, the bound is doubled, at most
-``relax`` times, over the plans already generated: deep corrections move the plan beyond the
-failure windows too (the DMP's response outlasts the force bump), and a fixed bound then
-stalls the loop on lambda = 0.
+the lambda = 0 plan outside every failure window is at most the bound, *feasible* when it
+meets every constraint. The smallest shape-ok feasible lambda is chosen.
+
+Clearance before shape (``widening="clearance"``, the default): when no lambda within the
+bound is feasible, the bound widens only as far as the contacts need: of the feasible lambdas
+within the widest bound (``bound * growth ** relax``) the one with the least shape is chosen,
+and the bound used is its shape; when none is feasible there, the lambda with the largest
+smallest slack within it is chosen (the most progress towards clearing). The record says the
+bound used and what limited the step: ``"none"`` (feasible within the bound), ``"bound"``
+(the bound had to widen, or a bound stopped a lambda with more slack) or ``"response"`` (no
+lambda on the grid meets the contacts: the model's response is the limit).
+``widening="fallback"`` is the rule of before: the shape-ok lambda with the best slack, the
+bound doubling only when that would be lambda = 0 with a constraint unmet
+(docs/decisions/dagger.md).
 """
 from __future__ import annotations
 
@@ -90,7 +97,7 @@ class LineSearchResult:
 
 
 def lambda_line_search(generate, p0, constraints, outside, bound, grid, relax=2,
-                       exhaustive=False, growth=2.0):
+                       exhaustive=False, growth=2.0, widening="clearance"):
     """Choose the query lambda (see the module docstring).
 
     Parameters
@@ -107,12 +114,15 @@ def lambda_line_search(generate, p0, constraints, outside, bound, grid, relax=2,
     grid : array-like of float
         Candidate lambdas, increasing.
     relax : int, default=2
-        At most this many doublings of ``bound`` when the choice would be ``grid[0]`` and
-        infeasible (0: never relax).
+        The widest bound is ``bound * growth ** relax`` (0: a fixed bound).
     exhaustive : bool, default=False
         Generate a plan for every grid lambda. By default the search stops at the first
         lambda that is shape-ok and feasible: that is the choice either way, and the plans
         beyond it (about half the grid in the 3-D demo) cost a DAgger iteration ~0.1 s.
+    growth : float, default=2.0
+        Factor of one widening.
+    widening : {"clearance", "fallback"}, default="clearance"
+        When and how far the bound widens (module docstring).
 
     Returns
     -------
@@ -137,17 +147,51 @@ def lambda_line_search(generate, p0, constraints, outside, bound, grid, relax=2,
             return LineSearchResult(negative_weight=float(lam), feasible=True,
                                     min_slack=float(slacks[k]), shape_to_p0=float(shapes[k]),
                                     n_shape_ok=n_ok, bound=bound, grid=grid,
-                                    slacks=slacks, shapes=shapes, base_bound=bound)
-    used = bound
-    for attempt in range(int(relax) + 1):
-        k, ok, feasible = _choose(slacks, shapes, used)
-        if feasible[k] or k != 0 or used is None or attempt == relax:
-            break
-        used = growth * used
-    return LineSearchResult(negative_weight=float(grid[k]), feasible=bool(feasible[k]),
+                                    slacks=slacks, shapes=shapes, base_bound=bound,
+                                    limited_by="none")
+    if widening == "fallback":
+        used = bound
+        for attempt in range(int(relax) + 1):
+            k, ok, feasible = _choose(slacks, shapes, used)
+            if feasible[k] or k != 0 or used is None or attempt == relax:
+                break
+            used = growth * used
+        limited = "none" if feasible[k] and used == bound else (
+            "bound" if np.any(slacks >= 0) or used != bound else "response")
+    else:
+        k, used, limited = _choose_clearance(slacks, shapes, bound, int(relax), growth)
+        ok = np.ones(len(shapes), bool) if used is None else shapes <= used
+    return LineSearchResult(negative_weight=float(grid[k]), feasible=bool(slacks[k] >= 0),
                             min_slack=float(slacks[k]), shape_to_p0=float(shapes[k]),
                             n_shape_ok=int(np.sum(ok)), bound=used, grid=grid, slacks=slacks,
-                            shapes=shapes, base_bound=bound)
+                            shapes=shapes, base_bound=bound, limited_by=limited)
+
+
+def _choose_clearance(slacks, shapes, bound, widenings, growth):
+    """Clearance before shape: ``(index, bound used, what limited the step)``."""
+    feasible = slacks >= 0
+
+    def limit(k):
+        return "bound" if np.any(feasible) or np.max(slacks) > slacks[k] else "response"
+
+    if bound is None:
+        if np.any(feasible):
+            return int(np.flatnonzero(feasible)[0]), None, "none"
+        return int(np.argmax(slacks)), None, "response"
+    cand = np.flatnonzero(feasible & (shapes <= bound))
+    if len(cand):             # the smallest lambda that clears within the bound
+        return int(cand[0]), bound, "none"
+    widest = bound * growth ** widenings
+    cand = np.flatnonzero(feasible & (shapes <= widest))
+    if len(cand):             # the least shape that clears: the bound widens that far only
+        k = int(cand[np.argmin(shapes[cand])])
+        return k, max(bound, float(shapes[k])), "none" if shapes[k] <= bound else "bound"
+    ok = shapes <= widest
+    if not np.any(ok):
+        ok = shapes == np.min(shapes)
+    cand = np.flatnonzero(ok)
+    k = int(cand[np.argmax(slacks[cand])])
+    return k, max(bound, float(shapes[k])), limit(k)
 
 
 def _choose(slacks, shapes, bound):
@@ -247,7 +291,8 @@ def guard_line_search(model, start, goal, constraints, settings=None, *, p0=None
         bound = settings.shape_bound_fraction * demos_spread(model.positive_paths_, n)
     record = lambda_line_search(lambda lam: np.asarray(generate(lam).position, float)[:n], p0,
                                 constraints, outside, bound, search_grid(model, settings),
-                                relax=settings.max_widenings, growth=settings.bound_growth)
+                                relax=settings.max_widenings, growth=settings.bound_growth,
+                                widening=settings.widening)
     lam = record.negative_weight
     traj = plans.get(lam)
     if traj is None:

@@ -166,6 +166,7 @@ def dagger(model, start, goal, executor, *, settings=None, duration=None, max_it
     run = Run(model, start, goal, duration, n_points, positives)
     records, negatives = [], []
     status = "max_iter"
+    chosen = None          # the guard's search that chose this iteration's lambda
     for it in range(1, max_iter + 1):
         t0 = time.perf_counter()
         traj = strategy.plan(run)
@@ -198,7 +199,8 @@ def dagger(model, start, goal, executor, *, settings=None, duration=None, max_it
             negative_weight=strategy.reported_lambda(used),
             outcome=outcome, query_lambda=used, shape_to_p0=shape_p0,
             refit_time=refit_time, refit_cpu_time=refit_cpu, line_search=search,
-            n_regions=strategy.n_regions)
+            n_regions=strategy.n_regions, **strategy.choice(chosen, it == 1))
+        chosen = search
         records.append(record)
         logger.info("dagger iteration %d: success=%s min_clearance=%.4g shape_rmse=%.4g "
                     "lambda=%s", it, outcome.success, outcome.min_clearance, rmse, used)

@@ -29,9 +29,10 @@ def _grid():
 
 
 def _f(default, doc, unit, low=None, high=None, *, low_closed=True, choices=None,
-       ros_default=None, none_as=None):
+       ros_default=None, none_as=None, ros_unit=None):
     meta = dict(doc=doc, unit=unit, low=low, high=high, low_closed=low_closed,
-                choices=choices, ros_default=ros_default, none_as=none_as)
+                choices=choices, ros_default=ros_default, none_as=none_as,
+                ros_unit=unit if ros_unit is None else ros_unit)
     if isinstance(default, tuple):
         return field(default_factory=lambda: default, metadata=meta)
     return field(default=default, metadata=meta)
@@ -62,6 +63,12 @@ class TargetLoopSettings:
         Target negatives as a force bump's DMP response, or as ``p0 - G / c``.
     direction : {"fixed", "per_failure"}, default="fixed"
         A region's away direction fixed at its first failure, or each failure's own normals.
+    side_across : float, default=0.5
+        Length of a unit contact normal's across-path part from which the contact says which
+        side of the path the obstacle is on; a region with no such contact is *blind* (a path
+        through a narrow box: every normal the nearest side face's, along the motion) and
+        its guessed direction reverses at every further blind failure
+        (:class:`~pndmp_core.dagger.TargetNegatives`). 0: every contact says it.
     deficit_floor : float, default=0.05
         Fraction of the spread: the least clearance deficit a failure is taken to have.
     margin : float, default=0.0
@@ -83,11 +90,17 @@ class TargetLoopSettings:
         the model's ``max_negative_weight``) or only up to the trained top.
     lambda_grid : tuple of float, default=0-0.19 by 0.01, then 0.2-2.0 by 0.05
         Candidate query lambdas, increasing.
-    max_widenings : int, default=2
+    max_widenings : int, default=4
         Clearance before shape: when no lambda within the bound meets the stored contacts,
-        the bound is widened by ``bound_growth`` at most this many times (0: a fixed bound).
+        the bound widens as far as the least-shape lambda that does needs, up to
+        ``bound * bound_growth ** max_widenings`` (0: a fixed bound).
     bound_growth : float, default=2.0
         Factor of one widening of the shape bound (> 1).
+    widening : {"clearance", "fallback"}, default="clearance"
+        Clearance before shape: widen whenever no lambda within the bound meets the stored
+        contacts, as far as the smallest feasible lambda needs, else take the most slack
+        within the widest bound; "fallback": the rule of before, a widening only instead of
+        falling back to lambda = 0 (docs/decisions/dagger.md).
     trust_region : float or None, default=None
         The model's ``trust_region`` while the loop refits it (None: no trust region; it caps
         one refit's lift, docs/decisions/dagger.md). Applied with ``set_params`` when the
@@ -106,10 +119,15 @@ class TargetLoopSettings:
     direction: str = _f("fixed", "a region's away direction fixed at its first failure "
                                  "(fixed) or each failure's own (per_failure)", "",
                         choices=("fixed", "per_failure"))
+    side_across: float = _f(0.5, "a contact says which side the obstacle is on when its unit "
+                                 "normal's part across the path is at least this long; a "
+                                 "region without such contacts is blind and sweeps both "
+                                 "sides (0: every contact says it)", "fraction", 0.0, 1.0)
     deficit_floor: float = _f(0.05, "least clearance deficit of a failure, as a fraction of "
                                     "the demonstrations' spread", "fraction", 0.0, 10.0)
-    margin: float = _f(0.0, "clearance the negatives aim for beyond the reported deficit",
-                       "position units (m on ROS)", 0.0, 1.0, ros_default=0.003)
+    margin: float = _f(0.0, "clearance the negatives aim for beyond the reported deficit "
+                            "(a rollout's deficit is its deepest contact plus this)",
+                       "position units", 0.0, 1.0, ros_default=0.003, ros_unit="m")
     guard: bool = _f(True, "choose the next query lambda by the shape guard's line search",
                      "bool")
     shape_bound_fraction: float = _f(0.5, "shape bound: RMSE to the lambda = 0 plan outside "
@@ -126,11 +144,15 @@ class TargetLoopSettings:
                            choices=("grid", "trained"))
     lambda_grid: tuple = _f(_grid(), "candidate query lambdas, increasing", "dimensionless",
                             0.0, 100.0)
-    max_widenings: int = _f(2, "clearance before shape: at most this many widenings of the "
-                               "shape bound when no lambda within it meets the stored "
-                               "contacts (0: a fixed bound)", "widenings", 0, 64)
+    max_widenings: int = _f(4, "clearance before shape: the widest shape bound is the bound "
+                               "times bound_growth to this power (0: a fixed bound)",
+                            "widenings", 0, 64)
     bound_growth: float = _f(2.0, "factor of one widening of the shape bound", "factor", 1.0,
                              100.0, low_closed=False)
+    widening: str = _f("clearance", "when the shape bound widens: whenever no lambda within it "
+                                    "meets the stored contacts (clearance) or only instead of "
+                                    "falling back to lambda = 0 (fallback, the rule of before)",
+                       "", choices=("clearance", "fallback"))
     trust_region: Optional[float] = _f(None, "the model's trust region during the loop's "
                                              "refits; none when 0 (ROS) or None", "lambda = 0 "
                                              "standard deviations", 0.0, 1000.0,
@@ -155,7 +177,7 @@ class TargetLoopSettings:
     def negatives_kwargs(self):
         """Keyword arguments of :class:`~pndmp_core.dagger.TargetNegatives`."""
         return dict(push=self.push, gain=self.gain, window=self.window, ramp=self.ramp,
-                    domain=self.domain, direction=self.direction)
+                    domain=self.domain, direction=self.direction, side_across=self.side_across)
 
     def model_params(self):
         """The model parameters the loop sets before refitting (``{"trust_region": ...}``)."""
@@ -164,6 +186,18 @@ class TargetLoopSettings:
     def replace(self, **changes):
         """A copy with ``changes`` (validated)."""
         return dataclasses.replace(self, **changes)
+
+    def to_dict(self):
+        """A JSON-able dict of every field (the grid as a list)."""
+        return {f.name: (list(v) if isinstance(v, tuple) else v)
+                for f in dataclasses.fields(self) for v in [getattr(self, f.name)]}
+
+    @classmethod
+    def from_dict(cls, data):
+        """The settings of :meth:`to_dict`'s dict; fields it lacks keep their defaults, keys
+        that are no field are ignored (a newer sender)."""
+        names = {f.name for f in dataclasses.fields(cls)}
+        return cls(**{k: v for k, v in dict(data).items() if k in names})
 
 
 def _check(f, value):

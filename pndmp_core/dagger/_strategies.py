@@ -107,6 +107,10 @@ class InformativeStrategy:
     def shape_to_p0(self, plan):
         return float("nan")
 
+    def choice(self, search, first):
+        """Record fields of how this plan's lambda was chosen (none here)."""
+        return {}
+
     def reported_lambda(self, used):
         """``IterationRecord.negative_weight``: the query as asked (None: the model's)."""
         return self.query
@@ -187,6 +191,13 @@ class TargetStrategy:
         """``IterationRecord.negative_weight``: the lambda the plan was generated with."""
         return used
 
+    def choice(self, search, first):
+        """``shape_bound`` and ``limited_by`` of the search that chose this plan's lambda."""
+        if search is None:         # the first plan, or a lambda kept (no guard, no contacts)
+            return dict(shape_bound=float(self.bound), limited_by="first" if first else "kept")
+        return dict(shape_bound=float(search.bound) if search.bound is not None
+                    else float("nan"), limited_by=search.limited_by)
+
     def learn(self, run, traj, plan, outcome):
         """Target negative (replacing the last), refit, guard; ``(negative, search)``."""
         end = _motion_end(traj, len(plan))
@@ -238,10 +249,17 @@ def target_failure(state, constraints, plan, outcome, need_factor, least_deficit
     state.add_failure(plan, contacts, deficit=deficit)
     scale = deficit / depth.max() if depth.max() > 0 else 1.0
     index = np.array([int(c.index) for c in contacts])
-    away = np.empty((len(index), plan.shape[1]))
+    constraints.add(plan, index, _away(state, index), need_factor * scale * depth)
+    # a blind region's direction may have turned: every stored contact follows its region
+    constraints.away = _away(state, constraints.index)
+    return state.negative()
+
+
+def _away(state, index):
+    """Away directions (n, D) of the contacts at ``index``: their regions' reversed."""
+    away = np.empty((len(index), state.p0.shape[1]))
     for k, i in enumerate(index):
         region = next(r for r in state.regions
                       if r.lo - state.window <= i <= r.hi + state.window)
         away[k] = -region.direction
-    constraints.add(plan, index, away, need_factor * scale * depth)
-    return state.negative()
+    return away

@@ -122,6 +122,13 @@ class FailureRegion:
     deepest : int
         Index of the deepest contact of the latest failure.
     n_failures : int
+    blind : bool
+        No contact of the region's failures so far had a normal that says which side of the
+        path the obstacle is on (its across-path part under ``side_across``): the direction
+        is a guess (the across parts' sum), reversed at each further such failure.
+    flips : int
+        How many times the guessed direction was reversed (or set by the first contacts
+        that said the side).
     """
 
     lo: int
@@ -131,6 +138,8 @@ class FailureRegion:
     deepest: int
     n_failures: int = 1
     history: list = field(default_factory=list)
+    blind: bool = False
+    flips: int = 0
 
 
 class TargetNegatives:
@@ -161,10 +170,19 @@ class TargetNegatives:
         failure's own projected normals (the first measurements; method 7.4).
     method : str, default="foh"
         The model's integrator.
+    side_across : float, default=0.0
+        ``direction="fixed"``: a contact says which side the obstacle is on when its unit
+        normal's part across the path is at least this long; the direction comes from those
+        contacts (depth times across part). A region none of whose contacts does (a path
+        through a box, every normal the nearest side face's, along the motion) is *blind*:
+        its direction is the sum of the across parts (which the path's curvature sets, not
+        the obstacle), reversed, with its target, at every further blind failure (the plan
+        sweeps both sides with a growing reach) and set by the first contacts that say the
+        side. 0: every contact says it (the rule of before).
     """
 
     def __init__(self, p0, times, settings, *, c=1.0, push=1.2, gain=0.6, window=30, ramp=60,
-                 domain="force", direction="fixed", method="foh"):
+                 domain="force", direction="fixed", method="foh", side_across=0.0):
         self.p0 = check_array(p0, "p0", ndim=2, min_rows=2)
         self.times = np.asarray(times, float)
         if self.times.shape != (self.p0.shape[0],):
@@ -179,6 +197,7 @@ class TargetNegatives:
         self.domain = check_option(domain, "domain", ("force", "position"))
         self.direction = check_option(direction, "direction", ("fixed", "per_failure"))
         self.method = method
+        self.side_across = check_scalar(side_across, "side_across", low=0.0, high=1.0)
         self.regions = []
 
     # ------------------------------------------------------------------ updates
@@ -240,7 +259,10 @@ class TargetNegatives:
             lo, hi = int(index[members].min()), int(index[members].max())
             d = depth[members]
             deepest = int(index[members][np.argmax(d)])
-            wn = (d[:, None] * normals[members]).sum(axis=0)
+            says = across[members] >= self.side_across
+            blind = not np.any(says)
+            use = members if blind else members[says]
+            wn = (depth[use][:, None] * normals[use]).sum(axis=0)
             region = self._region_of(lo, hi)
             if region is None:
                 norm = np.linalg.norm(wn)
@@ -249,8 +271,15 @@ class TargetNegatives:
                                                  for m in members])).sum(axis=0)
                     norm = np.linalg.norm(wn)
                 region = FailureRegion(lo=lo, hi=hi, target=np.zeros_like(self.p0),
-                                       direction=wn / norm, deepest=deepest, n_failures=0)
+                                       direction=wn / norm, deepest=deepest, n_failures=0,
+                                       blind=blind)
                 self.regions.append(region)
+            elif region.blind and self.direction == "fixed":
+                if blind:                      # still no side: try the other one
+                    self._redirect(region, -region.direction)
+                elif np.linalg.norm(wn) > 1e-12:    # the first contacts that say the side
+                    region.blind = False
+                    self._redirect(region, wn / np.linalg.norm(wn))
             region.lo, region.hi = min(region.lo, lo), max(region.hi, hi)
             region.deepest = deepest
             region.n_failures += 1
@@ -261,6 +290,14 @@ class TargetNegatives:
             region.history.append(float(np.max(d)))
             touched.append(region)
         return touched
+
+    @staticmethod
+    def _redirect(region, direction):
+        """Point a blind region (and its target, same magnitude) along ``direction``."""
+        if float(direction @ region.direction) < 1 - 1e-12:
+            region.flips += 1
+        region.target = np.outer(region.target @ region.direction, direction)
+        region.direction = np.asarray(direction, float)
 
     def _displacement(self, plan, contacts, depth, region):
         """E (n, D): the informative negative's displacement for this region's contacts."""

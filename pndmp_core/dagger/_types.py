@@ -118,6 +118,13 @@ class IterationRecord:
         The guard's :class:`~pndmp_core.dagger.LineSearchResult` that chose the NEXT query.
     n_regions : int
         Failure regions after this iteration (target loop; 0 otherwise).
+    shape_bound : float
+        Target loop: the shape bound (position units) under which this plan's lambda was
+        chosen, widened or not (the base bound for the first plan; ``nan`` otherwise).
+    limited_by : str
+        Target loop: what limited the step to this plan (the guard's ``limited_by``:
+        "none", "bound" or "response"); "first" for the first plan, "kept" when the lambda
+        was kept (no guard, or a failure without contacts); "" for the other modes.
     """
 
     iteration: int
@@ -135,6 +142,8 @@ class IterationRecord:
     refit_cpu_time: float = 0.0
     line_search: Any = None
     n_regions: int = 0
+    shape_bound: float = float("nan")
+    limited_by: str = ""
 
 
 @dataclass

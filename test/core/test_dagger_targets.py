@@ -215,14 +215,21 @@ def test_line_search_picks_the_smallest_feasible_shape_ok_lambda():
     res = lambda_line_search(lambda lam: p0 + lam * bump, p0, c, outside, None, grid)
     # move at index 100 is 1.01 lam >= 0.5: the first grid value is 0.5
     assert res.feasible and res.negative_weight == pytest.approx(0.5)
-    # a bound on the shape that only lambda <= 0.3 meets: infeasible, the best slack there
-    res = lambda_line_search(lambda lam: p0 + lam * bump, p0, c, outside, 0.0031, grid)
+    # a bound on the shape that only lambda <= 0.3 meets, kept fixed: infeasible, the best
+    # slack there, limited by the bound
+    res = lambda_line_search(lambda lam: p0 + lam * bump, p0, c, outside, 0.0031, grid,
+                             relax=0)
     assert not res.feasible and res.negative_weight == pytest.approx(0.3)
     np.testing.assert_allclose(res.min_slack, 1.01 * 0.3 - 0.5)
     assert res.n_shape_ok == int(np.sum(grid <= 0.3 + 1e-12))
+    assert res.limited_by == "bound" and res.bound == res.base_bound == 0.0031
+    # clearance before shape: the bound widens as far as lambda 0.5 (shape 0.005) needs
+    res = lambda_line_search(lambda lam: p0 + lam * bump, p0, c, outside, 0.0031, grid)
+    assert res.feasible and res.negative_weight == pytest.approx(0.5)
+    assert res.bound == pytest.approx(0.005) and res.limited_by == "bound"
 
 
-def test_line_search_relaxes_the_bound_only_instead_of_falling_back_to_lambda_zero():
+def test_the_fallback_rule_relaxes_the_bound_only_instead_of_falling_back_to_lambda_zero():
     p0 = _line()
     bump = np.zeros_like(p0)
     bump[80:121, 1] = 1.0
@@ -233,7 +240,7 @@ def test_line_search_relaxes_the_bound_only_instead_of_falling_back_to_lambda_ze
     outside[70:131] = False
     grid = default_lambda_grid()
     search = functools.partial(lambda_line_search, lambda lam: p0 + lam * bump, p0, c,
-                               outside, grid=grid)
+                               outside, grid=grid, widening="fallback")
     # only lambda = 0 meets a bound of 0.00005: a fixed bound falls back to it
     fixed = search(0.00005, relax=0)
     assert fixed.negative_weight == 0.0 and not fixed.feasible and fixed.bound == 0.00005
@@ -248,11 +255,47 @@ def test_line_search_relaxes_the_bound_only_instead_of_falling_back_to_lambda_ze
     assert kept.negative_weight == pytest.approx(0.3) and kept.bound == 0.0031
 
 
+def test_clearance_before_shape_widens_only_as_far_as_the_contacts_need():
+    p0 = _line()
+    bump = np.zeros_like(p0)
+    bump[80:121, 1] = 1.0
+    c = Constraints(2)
+    c.add(p0, [100], [[0.0, 1.0]], [0.5])
+    outside = np.ones(N, bool)
+    outside[70:131] = False
+    grid = default_lambda_grid()
+
+    def plans(cost):
+        return lambda lam: p0 + lam * bump + [0.0, cost(lam)]
+
+    # the shape cost falls again past lambda 1 (a non-monotone family): of the feasible
+    # lambdas the one with the least shape is taken, and the bound used is its shape
+    wobbly = plans(lambda lam: 0.01 * lam if lam < 1.0 else 0.01 * (2.0 - lam) + 0.002)
+    res = lambda_line_search(wobbly, p0, c, outside, 0.001, grid, relax=6)
+    assert res.feasible and res.negative_weight == pytest.approx(2.0)
+    assert res.bound == pytest.approx(res.shape_to_p0) and res.limited_by == "bound"
+    # nothing clears on the grid (the response tops out below the need): the most progress
+    # within the widest bound, and the record says the response limited the step
+    weak = lambda lam: p0 + 0.1 * lam * bump + [0.0, 0.001 * lam]      # noqa: E731
+    res = lambda_line_search(weak, p0, c, outside, 0.001, grid, relax=6)
+    assert not res.feasible and res.limited_by == "response"
+    assert res.negative_weight == pytest.approx(2.0) and res.bound == pytest.approx(0.002)
+    # a fixed bound: more lift lay beyond it, so the bound limited the step
+    res = lambda_line_search(weak, p0, c, outside, 0.001, grid, relax=0)
+    assert res.negative_weight == pytest.approx(1.0) and res.limited_by == "bound"
+    # a widest bound too narrow for the feasible lambdas: the most slack within it
+    steep = plans(lambda lam: 0.01 * lam)
+    res = lambda_line_search(steep, p0, c, outside, 0.001, grid, relax=1)
+    assert not res.feasible and res.limited_by == "bound" and res.bound == pytest.approx(0.002)
+    assert res.negative_weight == pytest.approx(0.2)
+
+
 @settings(max_examples=30)
 @given(seed=st.integers(0, 2**16), need=st.floats(0.05, 3.0), bound=st.one_of(
-    st.none(), st.floats(1e-4, 0.05)), relax=st.integers(0, 2))
+    st.none(), st.floats(1e-4, 0.05)), relax=st.integers(0, 2),
+    widening=st.sampled_from(["clearance", "fallback"]))
 def test_line_search_stopping_at_the_first_feasible_lambda_chooses_as_the_full_grid(
-        seed, need, bound, relax):
+        seed, need, bound, relax, widening):
     # a non-monotone response to lambda: the plan's lift and its shape cost wobble
     rng = np.random.default_rng(seed)
     p0 = _line()
@@ -269,15 +312,17 @@ def test_line_search_stopping_at_the_first_feasible_lambda_chooses_as_the_full_g
     outside = np.ones(N, bool)
     outside[70:131] = False
     grid = default_lambda_grid()
-    full = lambda_line_search(generate, p0, c, outside, bound, grid, relax, exhaustive=True)
-    fast = lambda_line_search(generate, p0, c, outside, bound, grid, relax)
-    for name in ("negative_weight", "feasible", "min_slack", "shape_to_p0", "bound"):
+    full = lambda_line_search(generate, p0, c, outside, bound, grid, relax, exhaustive=True,
+                              widening=widening)
+    fast = lambda_line_search(generate, p0, c, outside, bound, grid, relax, widening=widening)
+    for name in ("negative_weight", "feasible", "min_slack", "shape_to_p0", "bound",
+                 "limited_by"):
         assert getattr(fast, name) == getattr(full, name)
     done = ~np.isnan(fast.slacks)
     np.testing.assert_array_equal(fast.slacks[done], full.slacks[done])
-    if fast.feasible:        # generated up to the choice, not beyond
+    if fast.feasible and fast.limited_by == "none":    # generated up to the choice only
         assert np.flatnonzero(done)[-1] == np.flatnonzero(grid == fast.negative_weight)[0]
-    else:
+    else:             # a widened bound or no feasible lambda: the whole grid was generated
         assert done.all() and fast.n_shape_ok == full.n_shape_ok
 
 
