@@ -1,4 +1,4 @@
-"""Executors of the experiments: point robots among circular or spherical obstacles."""
+"""Executors of the experiments: point robots among circles / spheres or axis-aligned boxes."""
 from __future__ import annotations
 
 import numbers
@@ -116,3 +116,100 @@ class CircleObstacleExecutor:
                        contacts=contacts, min_clearance=float(seg_clear.min()),
                        negative=negative,
                        info={"n_colliding_segments": int(bad.size)})
+
+
+# --------------------------------------------------------------------------- box executor
+
+class BoxObstacleExecutor:
+    """Executor for a point robot among axis-aligned boxes (2-D rectangles, 3-D boxes).
+
+    Contacts as a kinematic simulator reports them (one per waypoint, like
+    ``pndmp_sim_bridge``'s playback): every waypoint ``p`` whose clearance
+    ``sdf(p) - margin`` is negative is a contact at ``p`` with depth ``margin - sdf(p)`` and
+    the normal from the robot into the box, ``-grad sdf(p)``. Outside a box that is the
+    direction to its nearest surface point (it turns smoothly round an edge); inside, the
+    penetration solver's exit direction reversed: the normal of the NEAREST face, which jumps
+    where two faces are equally near (a path deep inside a narrow box gets side-face normals,
+    along the motion, and depths capped by the half width).
+
+    Parameters
+    ----------
+    lows, highs : array-like of shape (n_boxes, n_dims) or (n_dims,)
+        Lower and upper corners of each box (``highs > lows``).
+    margin : float, default=0.0
+        Required clearance (>= 0).
+    build_negative : bool, default=True
+        Put :func:`informative_negative` of a failed rollout in ``Outcome.negative``.
+    push, window : see :func:`informative_negative`.
+    """
+
+    def __init__(self, lows, highs, *, margin=0.0, build_negative=True, push=0.5, window=30):
+        lows = check_array(np.atleast_2d(np.asarray(lows, dtype=float)), "lows", ndim=2)
+        highs = check_array(np.atleast_2d(np.asarray(highs, dtype=float)), "highs", ndim=2)
+        if lows.shape != highs.shape:
+            raise ValueError(f"highs must have the shape of lows {lows.shape}, got "
+                             f"{highs.shape}.")
+        if np.any(highs <= lows):
+            raise ValueError(f"highs must exceed lows in every dimension, got lows "
+                             f"{lows.tolist()} and highs {highs.tolist()}.")
+        self.lows, self.highs = lows, highs
+        self.margin = check_scalar(margin, "margin", low=0.0)
+        self.build_negative = bool(build_negative)
+        self.push = check_scalar(push, "push", low=0.0, low_closed=False)
+        self.window = check_scalar(window, "window", kind=numbers.Integral, low=1)
+
+    def signed_distance(self, points):
+        """Signed distance (n, n_boxes) of ``points`` (n, n_dims) to each box and its gradient.
+
+        Returns
+        -------
+        sdf : ndarray of shape (n, n_boxes)
+            Distance to the box, negative inside (minus the distance to the nearest face).
+        grad : ndarray of shape (n, n_boxes, n_dims)
+            Unit gradient of ``sdf`` (outward); inside, the nearest face's outward normal.
+        """
+        points = check_array(points, "points", ndim=2)
+        if points.shape[1] != self.lows.shape[1]:
+            raise ValueError(f"points must have {self.lows.shape[1]} columns, got "
+                             f"{points.shape[1]}.")
+        center = 0.5 * (self.lows + self.highs)
+        half = 0.5 * (self.highs - self.lows)
+        rel = points[:, None, :] - center[None]
+        q = np.abs(rel) - half[None]
+        sign = np.where(rel >= 0, 1.0, -1.0)
+        outside = np.maximum(q, 0.0)
+        dist_out = np.linalg.norm(outside, axis=-1)
+        inner = np.max(q, axis=-1)
+        sdf = np.where(dist_out > 0, dist_out, inner)
+        grad_out = sign * outside / np.where(dist_out > 0, dist_out, 1.0)[..., None]
+        face = np.argmax(q, axis=-1)
+        grad_in = np.zeros_like(rel)
+        face_sign = np.take_along_axis(sign, face[..., None], axis=-1)
+        np.put_along_axis(grad_in, face[..., None], face_sign, axis=-1)
+        grad = np.where((dist_out > 0)[..., None], grad_out, grad_in)
+        return sdf, grad
+
+    def clearance(self, path):
+        """Clearance ``sdf - margin`` (n, n_boxes) of every waypoint of ``path`` (n, n_dims)."""
+        return self.signed_distance(check_array(path, "path", ndim=2, min_rows=2))[0] \
+            - self.margin
+
+    def execute(self, trajectory):
+        """Check ``trajectory.position`` waypoint by waypoint; see the class docstring."""
+        planned = np.asarray(trajectory.position, dtype=float)
+        times = np.asarray(trajectory.t, dtype=float)
+        sdf, grad = self.signed_distance(planned)
+        clear = sdf - self.margin
+        k = np.argmin(clear, axis=1)
+        rows = np.arange(len(planned))
+        worst = clear[rows, k]
+        contacts = [Contact(index=int(i), point=planned[i].copy(), normal=-grad[i, k[i]].copy(),
+                            depth=float(-worst[i]))
+                    for i in np.flatnonzero(worst < 0)]
+        negative = None
+        if contacts and self.build_negative:
+            negative = informative_negative(planned, contacts, push=self.push,
+                                            window=self.window)
+        return Outcome(success=not contacts, executed_path=planned.copy(), times=times.copy(),
+                       contacts=contacts, min_clearance=float(worst.min()), negative=negative,
+                       info={"n_colliding_waypoints": len(contacts)})

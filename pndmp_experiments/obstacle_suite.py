@@ -9,9 +9,20 @@
   beyond the spread). *inside*: the circle stands under the plan, between the arcs and the
   straight line (the plan must move outward, beyond the demonstrations); *outside*: above the
   plan (it must move inward).
+- ``box2d-inside`` / ``box2d-outside``: the graded suite's arcs and an axis-aligned box at
+  x = 5, ``w`` in :data:`BOX_WIDTHS` of the path's length wide, whose face reaches
+  ``f * spread`` past the lambda = 0 plan (margin included), ``f`` in :data:`BOX_FRACTIONS`;
+  *inside* a box rising from far below the straight line, *outside* one hanging from far
+  above the arcs (:func:`place_box`). The executor reports contacts as a simulator does
+  (:class:`~pndmp_experiments.executors.BoxObstacleExecutor`): the nearest face's normal and
+  depth, so normals jump between faces at the edges, and deep inside a narrow box every
+  contact is a side face's, along the motion.
 - ``panda-reach``: the 3-D reach of ``pndmp demo obstacle``
   (:mod:`pndmp_sim_bridge.demos.obstacle`: its demonstrations, model settings, box and
   executor), planned in its task frame; lengths in m.
+- ``panda-wall``: the same reach with a wall across it instead (1 cm thick along the reach,
+  30 cm wide, its top 10 mm above the fingertips' plain path: ``reach_wall_box``), PyBullet's
+  contacts (point, normal from the robot into the box, depth).
 - ``pillar``: the ROS integration test's pillar (:mod:`pndmp_sim_bridge.scenarios`) beside
   one-sided arcs, calibrated so that the lambda = 0 plan penetrates it by 3, 8 or 15 mm;
   the collector's model settings (4 components, lambda 0.5, random_state 0), played through
@@ -29,18 +40,20 @@ from typing import Callable
 
 import numpy as np
 
-from ._common import EXPERIMENT_MODEL, model_seed, shape_of
-from .executors import CircleObstacleExecutor
+from ._common import model_seed, shape_of
+from .executors import BoxObstacleExecutor, CircleObstacleExecutor
 from .obstacle2d import CASES as OBSTACLE2D_CASES
 from .obstacle2d import GOAL as GOAL_2D
 from .obstacle2d import START as START_2D
-from .obstacle2d import VARIANTS, obstacle_task
+from .obstacle2d import obstacle_task
 
-__all__ = ["GRADED_FRACTIONS", "PILLAR_DEPTHS", "SCENARIOS", "ObstacleCase",
+__all__ = ["BOX_FRACTIONS", "BOX_WIDTHS", "GRADED_FRACTIONS", "PILLAR_DEPTHS", "PILLAR_MODEL",
+           "SCENARIOS", "ObstacleCase", "box_cases", "place_box",
            "graded_positives", "outside_span_mask", "shape_outside_span", "case_specs",
            "build_case", "build_cases"]
 
-SCENARIOS = ("obstacle2d", "graded2d-inside", "graded2d-outside", "panda-reach", "pillar")
+SCENARIOS = ("obstacle2d", "graded2d-inside", "graded2d-outside", "box2d-inside",
+             "box2d-outside", "panda-reach", "panda-wall", "pillar")
 """Scenario names, in table order."""
 
 GRADED_FRACTIONS = (0.05, 0.25, 0.5, 1.0, 1.5)
@@ -49,6 +62,19 @@ GRADED_FRACTIONS = (0.05, 0.25, 0.5, 1.0, 1.5)
 GRADED_RADIUS = 1.0
 GRADED_X = 5.0
 MARGIN_2D = 0.1
+BOX_WIDTHS = (0.1, 0.2, 0.4)
+"""Widths of the 2-D boxes, as fractions of the path's length (start to goal)."""
+BOX_FRACTIONS = GRADED_FRACTIONS + (2.0, 3.0)
+"""How far the 2-D boxes reach past the lambda = 0 plan, as fractions of the spread."""
+BOX_FAR = 100.0
+"""|y| of a 2-D box's far face: it rises from far below the straight line or hangs from far
+above every arc, so the only way past it is across its near face (figures draw it to
+``BOX_DRAW``)."""
+BOX_DRAW = 4.0
+PILLAR_MODEL = dict(n_components=4, random_state=0)
+"""The pillar's PNDMP settings besides lambda: the ROS collector's fresh fit with its node's
+default parameters (``n_components`` 4, ``random_seed`` 0; the rest PNDMP's defaults;
+``test/ros_logic/test_ros_parameters.py`` holds the two equal)."""
 PILLAR_DEPTHS = (0.003, 0.008, 0.015)
 """Penetrations (m) of the lambda = 0 plan into the pillar."""
 
@@ -155,13 +181,11 @@ def shape_outside_span(path, positives, start, goal, span):
 # --------------------------------------------------------------------------- 2-D builders
 
 def _fit_2d(positives, seed, n_components, n_points, negative_weight, **overrides):
+    """PNDMP with its defaults (what a user gets; issue 17), K, lambda and n_points."""
     from pndmp_core.pndmp import PNDMP
 
-    kwargs = dict(EXPERIMENT_MODEL)
-    kwargs.update(VARIANTS["informative"][0])
-    kwargs.update(overrides)
     model = PNDMP(n_components, negative_weight=negative_weight, n_points=n_points,
-                  random_state=model_seed(seed, 22), **kwargs)
+                  random_state=model_seed(seed, 22), **overrides)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return model.fit(positives)
@@ -242,6 +266,73 @@ def place_circle(plan, x, radius, depth, side, *, margin=MARGIN_2D, tol=1e-9, ma
                        f"clearance {clearance} for depth {depth}.")
 
 
+def place_box(plan, x, width, depth, side, *, margin=MARGIN_2D, far=BOX_FAR):
+    """Corners ``(low (2,), high (2,))`` of a box over ``[x - width / 2, x + width / 2]``
+    whose face reaches ``depth`` past ``plan`` (margin included).
+
+    ``side`` "inside": a box rising from ``y = -far`` (below the straight line) whose top is
+    ``depth - margin`` above the plan's lowest point over the box's span; "outside": a box
+    hanging from ``y = +far`` whose bottom is ``depth - margin`` below the plan's highest
+    point there. The plan must move at least ``depth`` across the path to clear that face
+    with the margin; where the top is above the plan at the box's side, the plan runs into
+    the side face, and a waypoint deep inside reads the nearest face's depth (at most half
+    the width), as a simulator's penetration solver gives it.
+    """
+    lo_x, hi_x = x - 0.5 * width, x + 0.5 * width
+    inside = (plan[:, 0] >= lo_x) & (plan[:, 0] <= hi_x)
+    if not np.any(inside):
+        raise ValueError(f"plan must have samples over the box's span [{lo_x:g}, {hi_x:g}], "
+                         f"got none.")
+    ys = np.r_[plan[inside, 1], np.interp([lo_x, hi_x], plan[:, 0], plan[:, 1])]
+    if side == "inside":
+        top = float(ys.min()) + depth - margin
+        return np.array([lo_x, -far]), np.array([hi_x, top])
+    bottom = float(ys.max()) - (depth - margin)
+    return np.array([lo_x, bottom]), np.array([hi_x, far])
+
+
+def _box_case_2d(scenario, name, positives, low, high, seed, n_components, n_points, meta):
+    low, high = np.asarray(low, float), np.asarray(high, float)
+    face_y = high[1] if meta["side"] == "inside" else low[1]
+    return ObstacleCase(
+        scenario=scenario, name=name, positives=positives, start=START_2D.copy(),
+        goal=GOAL_2D.copy(), negative_weight=0.6, n_components=n_components,
+        make_model=lambda lam, **kw: _fit_2d(positives, seed, n_components, n_points, lam,
+                                             **kw),
+        make_executor=lambda: BoxObstacleExecutor(low, high, margin=MARGIN_2D),
+        span=(float(low[0]) - MARGIN_2D, float(high[0]) + MARGIN_2D),
+        oracle_point=np.array([0.5 * (low[0] + high[0]), face_y]),
+        shape=dict(kind="box", lo=[float(low[0]), max(float(low[1]), -BOX_DRAW)],
+                   hi=[float(high[0]), min(float(high[1]), BOX_DRAW)]),
+        meta=dict(meta, low=low.tolist(), high=high.tolist(), margin=MARGIN_2D),
+        tlfsd_seed=model_seed(seed, 22))
+
+
+def box_cases(seeds, *, widths=BOX_WIDTHS, fractions=BOX_FRACTIONS, sides=("inside", "outside"),
+              n_components=8, n_points=200):
+    """The 2-D boxes (:func:`place_box`) over the graded suite's arcs, per seed, side, width
+    (fraction of the path's length) and depth (fraction of the positives' spread)."""
+    length = float(np.linalg.norm(GOAL_2D - START_2D))
+    for seed in seeds:
+        positives = graded_positives(seed, n_points=n_points)
+        heights = np.array([p[:, 1].max() for _, p in positives])
+        spread = float(heights.max() - heights.min())
+        base = _fit_2d(positives, seed, n_components, n_points, 0.0)
+        plan = shape_of(base.generate(START_2D, GOAL_2D))
+        for side in sides:
+            for w in widths:
+                for f in fractions:
+                    depth = f * spread
+                    low, high = place_box(plan, GRADED_X, w * length, depth, side)
+                    clearance = float(BoxObstacleExecutor(low, high, margin=MARGIN_2D)
+                                      .clearance(plan).min())
+                    yield _box_case_2d(
+                        f"box2d-{side}", f"seed {seed}, width {w:g}, {f:g} spread", positives,
+                        low, high, seed, n_components, n_points,
+                        dict(seed=seed, side=side, width_fraction=w, depth=depth,
+                             depth_fraction=f, spread=spread, plan_clearance=clearance))
+
+
 def graded_cases(seeds, *, fractions=GRADED_FRACTIONS, sides=("inside", "outside"),
                  n_components=8, n_points=200):
     """The graded 2-D suite (module docstring), per demonstration seed, side and depth."""
@@ -298,13 +389,18 @@ def _box_face_point(half, center, plan_world):
     return point
 
 
-def panda_reach_cases(seeds, *, n_demos=6, obstacle_at=0.5):
-    """The reach of ``pndmp demo obstacle`` for each seed (one PyBullet scene per case)."""
+def panda_reach_cases(seeds, *, n_demos=6, obstacle_at=0.5, wall=False):
+    """The reach of ``pndmp demo obstacle`` for each seed (one PyBullet scene per case).
+
+    ``wall``: the box is a wall across the reach (``reach_wall_box``, scenario
+    ``panda-wall``) instead of the demo's block under it.
+    """
     from pndmp_core.pndmp import PNDMP
     from pndmp_sim_bridge import GraspScene, SceneConfig, TaskFrame
     from pndmp_sim_bridge.demos.obstacle import (SAFETY_MARGIN, reach_demonstrations,
                                                  reach_executor, reach_model_kwargs,
-                                                 reach_obstacle_box, reach_task)
+                                                 reach_obstacle_box, reach_task,
+                                                 reach_wall_box)
 
     cfg = SceneConfig()
     for seed in seeds:
@@ -320,13 +416,15 @@ def panda_reach_cases(seeds, *, n_demos=6, obstacle_at=0.5):
         start_w, goal_w = reach_task(cfg)
         frame = TaskFrame(start_w, goal_w)
         base = make_model(0.0)
-        half, center = reach_obstacle_box(base, start_w, goal_w, obstacle_at)
+        place = reach_wall_box if wall else reach_obstacle_box
+        half, center = place(base, start_w, goal_w, obstacle_at)
         start, goal = frame.to_task(start_w), frame.to_task(goal_w)
         plain_w = frame.to_world(base.generate(start, goal).position)
         scene = GraspScene(seed, with_bottle=False, obstacles=[(half, center)])
         executor = reach_executor(scene, goal_w, frame)
         yield ObstacleCase(
-            scenario="panda-reach", name=f"seed {seed}", positives=fdemos, start=start,
+            scenario="panda-wall" if wall else "panda-reach", name=f"seed {seed}",
+            positives=fdemos, start=start,
             goal=goal, negative_weight=0.6, n_components=kw["n_components"],
             make_model=make_model, make_executor=lambda _ex=executor: _ex,
             span=_box_span(half, center, frame.to_task, start, goal, SAFETY_MARGIN),
@@ -349,7 +447,7 @@ def pillar_cases(seeds, *, depths=PILLAR_DEPTHS):
             scene, cap = pillar_scene(cap)
             start, goal = pillar_task(cap)
             positives = pillar_arcs(start, goal, seed)
-            params = dict(n_components=4, random_state=0)
+            params = dict(PILLAR_MODEL)
 
             def make_model(lam, _pos=positives, **overrides):
                 with warnings.catch_warnings():
@@ -390,7 +488,13 @@ def case_specs(scenario, seed=0, *, quick=False):
     if scenario.startswith("graded2d-"):
         fractions = (GRADED_FRACTIONS[0], GRADED_FRACTIONS[-1]) if quick else GRADED_FRACTIONS
         return [(scenario, seed + k, f) for k in range(n_seeds or 3) for f in fractions]
-    if scenario == "panda-reach":
+    if scenario.startswith("box2d-"):
+        if quick:
+            return [(scenario, seed, (BOX_WIDTHS[1], f))
+                    for f in (BOX_FRACTIONS[0], BOX_FRACTIONS[-1])]
+        return [(scenario, seed + k, (w, f)) for k in range(3) for w in BOX_WIDTHS
+                for f in BOX_FRACTIONS]
+    if scenario in ("panda-reach", "panda-wall"):
         return [(scenario, seed + k, None) for k in range(n_seeds or 5)]
     if scenario == "pillar":
         depths = PILLAR_DEPTHS[:1] if quick else PILLAR_DEPTHS
@@ -407,8 +511,11 @@ def build_case(spec, *, n_components_2d=8):
     if scenario.startswith("graded2d-"):
         return next(graded_cases([seed], fractions=(param,), sides=(scenario.split("-")[1],),
                                  n_components=n_components_2d))
-    if scenario == "panda-reach":
-        return next(panda_reach_cases([seed]))
+    if scenario.startswith("box2d-"):
+        return next(box_cases([seed], widths=(param[0],), fractions=(param[1],),
+                              sides=(scenario.split("-")[1],), n_components=n_components_2d))
+    if scenario in ("panda-reach", "panda-wall"):
+        return next(panda_reach_cases([seed], wall=scenario == "panda-wall"))
     if scenario == "pillar":
         return next(pillar_cases([seed], depths=(param,)))
     raise ValueError(f"scenario must be one of {', '.join(SCENARIOS)}, got {scenario!r}.")

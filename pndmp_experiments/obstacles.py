@@ -9,8 +9,10 @@ pillar at 3, 8 and 15 mm (seeds 0-2), through the PandaExecutor (no ROS).
 Methods (:data:`METHODS`, a table of callables), each given at most ``max_iter`` rollouts:
 
 - ``PNDMP target``: ``dagger(..., negative="target")`` (the converging loop of method 7.4 with its
-  line-search guard, dagger's defaults) on the scenario's model with
-  :data:`TARGET_MODEL_SETTINGS` (reported as unavailable where ``dagger`` lacks the option);
+  line-search guard) with dagger's and PNDMP's defaults, nothing overridden
+  (:data:`TARGET_MODEL_SETTINGS` is empty: what a user gets; the loop itself sets the model
+  settings of ``TargetLoopSettings.model_params()``, no trust region), on the scenario's model
+  (reported as unavailable where ``dagger`` lacks the option);
 - ``PNDMP informative``: ``dagger(..., negative="informative")`` (informative negatives) on the
   scenario's model as it stands (library defaults plus the scenario's settings);
 - ``GMR-DMP (lambda=0)``: the same loop on a PNDMP with ``negative_weight=0``;
@@ -94,7 +96,9 @@ def _dagger_run(case, model, method, *, max_iter, report, negative, negative_wei
                  shape_rmse=it.shape_rmse,
                  shape_outside_span=shape_outside_span(p, case.positives, case.start, case.goal,
                                                        case.span),
-                 wall_time_s=it.wall_time, negative_weight=it.negative_weight)
+                 wall_time_s=it.wall_time, negative_weight=it.negative_weight,
+                 shape_bound=it.shape_bound, shape_to_p0=it.shape_to_p0,
+                 limited_by=it.limited_by)
             for it, p in zip(res.iterations, plans)]
     return dict(cleared=bool(res.success), status=res.status, n_iter=res.n_iter,
                 final_clearance=float(res.iterations[-1].min_clearance) - off, path=plans[-1],
@@ -154,8 +158,8 @@ def oracle_method(case, *, max_iter, report, name, n_points=200):
 
 
 TARGET_MODEL_SETTINGS = dict(OBSTACLE_DEMO_SETTINGS)
-"""PNDMP settings of the target loop on top of each scenario's: the obstacle demo's (method 7.4: no
-trust region, the positives' scatter about the signed mean, phase-binned initialisation)."""
+"""PNDMP settings of the target loop on top of each scenario's: the obstacle demo's, empty (the
+benchmark measures PNDMP's and dagger's defaults; docs/decisions/dagger.md, issue 17)."""
 
 METHODS = {
     "PNDMP target": functools.partial(pndmp_method, negative="target", name="PNDMP target",
@@ -409,7 +413,8 @@ def run_obstacles(out_dir, seed=0, repeats=None, *, quick=False, scenarios=SCENA
 
 
 def _label(scenario):
-    return f"{scenario} [mm]" if scenario in ("panda-reach", "pillar") else scenario
+    return f"{scenario} [mm]" if scenario in ("panda-reach", "panda-wall", "pillar") \
+        else scenario
 
 
 def _scaled(rec, key):
@@ -536,13 +541,29 @@ def _plot(out_dir, drawings, records, methods):
     first_seed = {}
     for d in two_d:       # obstacle2d, and the graded suite's first seed
         first_seed.setdefault(d["scenario"], d["meta"].get("seed"))
-    panels = [d for d in two_d if d["meta"].get("seed") == first_seed[d["scenario"]]]
+    panels = [d for d in two_d if d["meta"].get("seed") == first_seed[d["scenario"]]
+              and not d["scenario"].startswith("box2d-")]
     if panels:
         figures.append(_grid_figure(plt, panels, methods, out_dir, "obstacles_2d.png"))
+    boxes = [d for d in two_d if d["scenario"].startswith("box2d-")
+             and d["meta"].get("seed") == first_seed[d["scenario"]]]
+    widths = sorted({d["meta"].get("width_fraction") for d in boxes})
+    boxes = [d for d in boxes if d["meta"].get("width_fraction") == widths[len(widths) // 2]]
+    if boxes:             # the boxes of the first seed at the middle width
+        figures.append(_grid_figure(plt, boxes, methods, out_dir, "obstacles_box2d.png",
+                                    n_cols=7))
     three_d = [d for d in drawings if d["unit"] == "m"]
     if three_d:
         figures.append(_grid_figure(plt, three_d, methods, out_dir, "obstacles_3d.png"))
-    graded = [r for r in records if r["scenario"].startswith("graded2d-")]
+    for prefix, filename, what in (("graded2d-", "obstacles_graded.png", "graded 2-D suite"),
+                                   ("box2d-", "obstacles_boxes.png", "2-D boxes")):
+        _cleared_figure(plt, [r for r in records if r["scenario"].startswith(prefix)], methods,
+                        out_dir, filename, what, figures)
+    return figures
+
+
+def _cleared_figure(plt, graded, methods, out_dir, filename, what, figures):
+    """Fraction cleared against the depth, per side of the arcs (a graded or box suite)."""
     if graded:
         fig, axes = plt.subplots(1, 2, figsize=(10, 3.2))
         for side, ax in zip(("inside", "outside"), axes):
@@ -557,8 +578,7 @@ def _plot(out_dir, drawings, records, methods):
                 ax.plot(fr, rate, "o-", color=_COLORS.get(name, "tab:gray"), label=name)
             ax.set_xlabel("penetration of the lambda = 0 plan / demonstrations' spread")
             ax.set_ylabel("fraction cleared")
-            ax.set_title(f"graded 2-D suite, obstacle {side} the arcs", fontsize=9)
+            ax.set_title(f"{what}, obstacle {side} the arcs", fontsize=9)
             ax.set_ylim(-0.05, 1.05)
         axes[0].legend(fontsize=7)
-        figures.append(save_figure(fig, out_dir, "obstacles_graded.png"))
-    return figures
+        figures.append(save_figure(fig, out_dir, filename))

@@ -11,6 +11,15 @@ wall and CPU time per iteration and per refit (refit = partial_fit + line search
     python -m pndmp_experiments.research.dagger_target obstacle3d --seeds 0,1,2,3,4
     python -m pndmp_experiments.research.dagger_target graded --seeds 0,1,2 --sides inside \
         --fractions 1.0,1.5 [--dagger "{'shape_bound_fraction': 1.0}"]
+    python -m pndmp_experiments.research.dagger_target suite --scenarios box2d-inside \
+        --seeds 0,1,2 [--settings "{'max_widenings': 4}"] [--jobs 2]
+
+``suite`` runs the target loop (``dagger`` with ``TargetLoopSettings(**settings)``, on the
+case's own model, ``--model`` overrides) on the cases of ``pndmp experiment obstacles``'
+scenarios (:mod:`pndmp_experiments.obstacle_suite`), one line per case and a summary per
+scenario and depth: cleared, cleared within 4, iterations, the final plan's RMSE to the
+lambda = 0 plan outside the failure windows over the demos' spread, the guard's bounds and
+what limited each step.
 """
 import argparse
 import ast
@@ -128,10 +137,86 @@ def graded(seeds, dagger_kwargs, model_kwargs, sides, fractions):
                    time.process_time() - t0, None), flush=True)
 
 
+def _suite_case(spec, settings, model_kwargs, max_iter):
+    """One case of the suite: a dict of what the summary needs (picklable, for workers)."""
+    from pndmp_core.dagger import TargetLoopSettings
+    from pndmp_experiments.obstacle_suite import build_case
+    warnings.simplefilter("ignore")
+    case = build_case(spec)
+    try:
+        model = case.make_model(case.negative_weight, **model_kwargs)
+        t0 = time.perf_counter()
+        res = dagger(model, case.start, case.goal, case.make_executor(), max_iter=max_iter,
+                     positives_for_shape=case.positives, negative="target",
+                     settings=TargetLoopSettings(**settings))
+        spread = demos_spread(case.positives, len(res.targets.p0))
+        its = res.iterations
+        scale = 1e3 if case.unit == "m" else 1.0
+        off = case.required_clearance
+        return dict(scenario=case.scenario, name=case.name, meta=case.meta, ok=res.success,
+                    n_iter=res.n_iter, wall=time.perf_counter() - t0,
+                    clearance=[scale * (r.min_clearance - off) for r in its],
+                    lambdas=[r.query_lambda for r in its],
+                    shape_p0=[r.shape_to_p0 / spread for r in its],
+                    bounds=[r.shape_bound / spread for r in its],
+                    limited=[r.limited_by for r in its])
+    finally:
+        case.close()
+
+
+def suite(scenarios, seeds, settings, model_kwargs, max_iter=8, n_jobs=1, widths=None,
+          fractions=None):
+    """The target loop on the benchmark's cases (module docstring); prints, returns rows."""
+    from pndmp_experiments._common import parallel_map
+    from pndmp_experiments.obstacle_suite import case_specs
+    specs = []
+    for scenario in scenarios:
+        for spec in case_specs(scenario, 0):
+            param = spec[2] if isinstance(spec[2], tuple) else (None, spec[2])
+            if spec[1] not in seeds or (widths and param[0] not in widths) or (
+                    fractions and param[1] not in fractions):
+                continue
+            specs.append(spec)
+    jobs = [(spec, settings, model_kwargs, max_iter) for spec in specs]
+    if n_jobs > 1:
+        rows = parallel_map(_suite_case, jobs, n_jobs=n_jobs)
+    else:
+        rows = [_suite_case(*job) for job in jobs]
+    for r in rows:
+        print(f"{r['scenario']:17s} {r['name']:32s} {'yes' if r['ok'] else 'no ':3s} "
+              f"{r['n_iter']:2d} clearance {r['clearance'][0]:+.3g} -> {r['clearance'][-1]:+.3g}"
+              f"  toP0 {r['shape_p0'][-1]:.2f}  lambda "
+              f"{[round(v, 2) for v in r['lambdas']]}  bound "
+              f"{[round(v, 2) for v in r['bounds'][1:]]}  limited "
+              f"{''.join((v or '?')[0] for v in r['limited'][1:])}  {r['wall']:.1f} s",
+              flush=True)
+    print("summary: scenario, depth: cleared, cleared in <= 4, mean iterations (cleared), "
+          "median toP0 / spread (cleared)")
+    for scenario in scenarios:
+        sel = [r for r in rows if r["scenario"] == scenario]
+        for f in sorted({r["meta"].get("depth_fraction") for r in sel},
+                        key=lambda v: -1 if v is None else v):
+            rs = [r for r in sel if r["meta"].get("depth_fraction") == f]
+            ok = [r for r in rs if r["ok"]]
+            print(f"  {scenario:17s} {f!s:5s} {len(ok)}/{len(rs)} cleared, "
+                  f"{sum(r['n_iter'] <= 4 for r in ok)}/{len(rs)} in <= 4, "
+                  f"{np.mean([r['n_iter'] for r in ok]) if ok else float('nan'):.2f} it, "
+                  f"toP0 {np.median([r['shape_p0'][-1] for r in ok]) if ok else float('nan'):.2f}")
+    return rows
+
+
 def build_parser():
     """The command line of this script (importable, so that the docs test can check it)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("scenario", choices=["obstacle2d", "one-sided", "obstacle3d", "graded"])
+    ap.add_argument("scenario", choices=["obstacle2d", "one-sided", "obstacle3d", "graded",
+                                         "suite"])
+    ap.add_argument("--scenarios", default="box2d-inside,box2d-outside",
+                    help="suite: the benchmark's scenarios, comma-separated")
+    ap.add_argument("--widths", default="", help="suite: box widths to keep (all when empty)")
+    ap.add_argument("--settings", default="{}",
+                    help="suite: TargetLoopSettings fields (a literal dict)")
+    ap.add_argument("--max-iter", type=int, default=8)
+    ap.add_argument("--jobs", type=int, default=1, help="suite: worker processes")
     ap.add_argument("--seeds", default="0,1,2,3,4")
     ap.add_argument("--sides", default="inside,outside", help="graded: sides")
     ap.add_argument("--fractions", default="0.05,0.25,0.5,1.0,1.5",
@@ -149,6 +234,13 @@ def main(argv=None):
         obstacle2d(dk, mk)
     elif args.scenario == "one-sided":
         one_sided(dk, mk)
+    elif args.scenario == "suite":
+        fractions = None if args.fractions == build_parser().get_default("fractions") else \
+            tuple(float(f) for f in args.fractions.split(","))
+        suite(args.scenarios.split(","), [int(v) for v in args.seeds.split(",")],
+              ast.literal_eval(args.settings), mk, args.max_iter, args.jobs,
+              widths=tuple(float(w) for w in args.widths.split(",")) if args.widths else None,
+              fractions=fractions)
     elif args.scenario == "graded":
         graded([int(s) for s in args.seeds.split(",")], dk, mk, args.sides.split(","),
                tuple(float(f) for f in args.fractions.split(",")))

@@ -72,6 +72,31 @@ def reach_obstacle_box(base, start, goal, obstacle_at=0.5, penetration=OBSTACLE_
     return (0.025, 0.025, top / 2), (mid[0], mid[1], top / 2)
 
 
+WALL_THICKNESS = 0.01   # m along the reach: a bin wall
+WALL_WIDTH = 0.30       # m across the reach: going round it is far longer than over it
+
+
+def reach_wall_box(base, start, goal, obstacle_at=0.5, penetration=OBSTACLE_PENETRATION, *,
+                   thickness=WALL_THICKNESS, width=WALL_WIDTH):
+    """Half extents and centre (world, m) of a wall standing across the plain plan.
+
+    Like :func:`reach_obstacle_box`, a box on the table whose top is ``penetration`` above the
+    closed fingertips' path at the plan's sample ``obstacle_at``, but thin along the reach
+    (``thickness``) and wide across it (``width``, horizontal): the hand runs into its face
+    head-on, and its contacts' normals are those of the face, of the top or of the edge
+    between them.
+    """
+    frame = TaskFrame(start, goal)
+    plain = frame.to_world(base.generate(frame.to_task(start), frame.to_task(goal)).position)
+    mid = plain[int(round(obstacle_at * (len(plain) - 1)))]
+    top = mid[2] - FINGERTIP + penetration
+    along = np.abs(np.asarray(goal, float) - np.asarray(start, float))[:2]
+    thin = int(np.argmax(along))            # the horizontal axis the reach mostly follows
+    half = [0.5 * width, 0.5 * width, top / 2]
+    half[thin] = 0.5 * thickness
+    return tuple(half), (mid[0], mid[1], top / 2)
+
+
 def reach_executor(scene, goal, frame):
     """The reach's executor: rest pose, move to the plan's start, play plan and finish.
 
@@ -86,11 +111,11 @@ def reach_executor(scene, goal, frame):
                               fingers=0.0, safety_margin=SAFETY_MARGIN)
 
 
-MODEL_SETTINGS = dict(trust_region=None, negative_covariance="positive_scatter",
-                      init="phase_bins", n_path_steps=1, path_tol=1e-6)
-"""PNDMP settings of the target loop (method 7.4): no trust region (it caps the lift at about
-8-10 mm here), the positives' scatter about the signed mean, phase-binned initialisation, and
-one PNEM fit on the lambda path at tol 1e-6 (the experiments' setting; a refit's cost)."""
+MODEL_SETTINGS = {}
+"""PNDMP settings of the target loop on top of the reach's: none. What it needs is a default
+now (issue 17): the positives' scatter about the signed mean and phase-binned initialisation
+are PNDMP's, and ``dagger`` refits without a trust region (``TargetLoopSettings.trust_region``;
+kappa = 3 capped the lift at about 8-10 mm here); the lambda path is PNDMP's (4 steps)."""
 
 
 def obstacle_demo(out_dir=None, seed=0, max_iter=6, *, gui=False, negative_weight=0.6,

@@ -238,24 +238,30 @@ def test_merge_partial_lets_a_later_run_replace_one_method(tmp_path):
 
 
 def test_the_deficit_floor_takes_a_graze_past_contact():
-    """graded outside, seed 0, 0.05 spread: without the floor the loop creeps up to contact
-    (each failure asks for its own shrinking deficit) and ends just short of clear."""
-    from pndmp_core.dagger import dagger
-    from pndmp_experiments.obstacles import TARGET_MODEL_SETTINGS
+    """graded outside, seed 0, 0.05 spread, on the model and loop the floor was measured with
+    (a one-step lambda path, the fallback rule of the guard): without the floor the loop
+    creeps up to contact (each failure asks for its own shrinking deficit) and ends just short
+    of clear. The defaults (PNDMP's 4-step path, clearance before shape) clear it outright."""
+    from pndmp_core.dagger import TargetLoopSettings, dagger
 
     case = list(build_cases("graded2d-outside", 0, quick=True))[0]
     assert case.meta["depth_fraction"] == GRADED_FRACTIONS[0]
+    before = TargetLoopSettings(widening="fallback", max_widenings=2, side_across=0.0)
     runs = {}
-    for floor in (0.0, 0.05):
-        model = case.make_model(case.negative_weight, **TARGET_MODEL_SETTINGS)
+    for floor in (0.0, 0.05, None):
+        one_step = dict(n_path_steps=1, path_tol=1e-6) if floor is not None else {}
+        model = case.make_model(case.negative_weight, **one_step)
+        settings = before.replace(deficit_floor=floor) if floor is not None else None
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             runs[floor] = dagger(model, case.start, case.goal, case.make_executor(),
                                  max_iter=8, positives_for_shape=case.positives,
-                                 negative="target", deficit_floor=floor)
+                                 negative="target", settings=settings)
     creeping = [it.min_clearance for it in runs[0.0].iterations]
     assert not runs[0.0].success and -1e-3 < creeping[-1] < 0
     assert all(b > a for a, b in zip(creeping, creeping[1:]))         # monotone, from inside
     # with the floor it clears; measured: at the 5th rollout (clearance +3.5e-3 after
     # -9.7e-4), the same on every OpenBLAS kernel tried; one rollout of room
     assert runs[0.05].success and runs[0.05].n_iter <= 6
+    # the defaults: measured at the 3rd rollout (+7.5e-3), 0.006 from p0 outside the windows
+    assert runs[None].success and runs[None].n_iter <= 5
