@@ -44,14 +44,44 @@
     negative_window: 30
     # how a failed rollout becomes a training negative: target (the converging loop of docs/method.md, section 7; the default) or informative (the rollout pushed into the obstacle)
     negative_mode: "target"
-    # target loop: displacement as a fraction of the deepest contact's depth [fraction]
+    # target loop: displacement as a fraction of the clearance deficit (integral update) [fraction]
     target_push: 1.2
     # target loop: integral gain of the target per failure region [dimensionless]
     target_gain: 0.6
+    # target loop: half-width of a failure window around the contacts [samples]
+    target_window: 30
     # target loop: ramp of the force-domain bump [samples]
     target_ramp: 60
-    # target loop: clearance the negatives aim for beyond the contacts' penetration [m]
+    # target loop: target negatives as a force bump's response (force) or as p0 - G / c (position)
+    target_domain: "force"
+    # target loop: a region's away direction fixed at its first failure (fixed) or each failure's own (per_failure)
+    target_direction: "fixed"
+    # target loop: a contact says which side the obstacle is on when its unit normal's part across the path is at least this long; a region without such contacts is blind and sweeps both sides (0: every contact says it) [fraction]
+    target_side_across: 0.5
+    # target loop: least clearance deficit of a failure, as a fraction of the demonstrations' spread [fraction]
+    target_deficit_floor: 0.05
+    # target loop: clearance the negatives aim for beyond the reported deficit (a rollout's deficit is its deepest contact plus this) [m]
     target_margin: 0.003
+    # target loop: choose the next query lambda by the shape guard's line search [bool]
+    target_guard: true
+    # target loop: shape bound: RMSE to the lambda = 0 plan outside the failure windows, as a fraction of the demonstrations' spread [fraction]
+    target_shape_bound_fraction: 0.5
+    # target loop: half-width around the failure regions left out of the shape bound; 0 means the ramp (force domain) or the window (position domain) [samples]
+    target_shape_window: 0
+    # target loop: a stored contact's need: its scaled depth times this [dimensionless]
+    target_need_factor: 1.2
+    # target loop: lambdas the guard searches: the whole grid (grid) or up to the trained top (trained)
+    target_search_range: "grid"
+    # target loop: candidate query lambdas, increasing [dimensionless]
+    target_lambda_grid: [0.0, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07, 0.08, 0.09, 0.1, 0.11, 0.12, 0.13, 0.14, 0.15, 0.16, 0.17, 0.18, 0.19, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6, 0.65, 0.7, 0.75, 0.8, 0.85, 0.9, 0.95, 1.0, 1.05, 1.1, 1.15, 1.2, 1.25, 1.3, 1.35, 1.4, 1.45, 1.5, 1.55, 1.6, 1.65, 1.7, 1.75, 1.8, 1.85, 1.9, 1.95, 2.0]
+    # target loop: clearance before shape: the widest shape bound is the bound times bound_growth to this power (0: a fixed bound) [widenings]
+    target_max_widenings: 4
+    # target loop: factor of one widening of the shape bound [factor]
+    target_bound_growth: 2.0
+    # target loop: when the shape bound widens: whenever no lambda within it meets the stored contacts (clearance) or only instead of falling back to lambda = 0 (fallback, the rule of before)
+    target_widening: "clearance"
+    # target loop: the model's trust region during the loop's refits; none when 0 (ROS) or None [lambda = 0 standard deviations]
+    target_trust_region: 0.0
     # a mark_negative with no unmarked rollout waits this long for the next rollout [s]
     mark_timeout: 5.0
     # demonstrations that move less (largest per-axis range) are refused [m]

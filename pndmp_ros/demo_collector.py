@@ -20,6 +20,7 @@ from functools import partial
 
 from rclpy.executors import MultiThreadedExecutor
 
+from pndmp_ros.parameters import collector_model_params, target_settings
 from pndmp_ros.store import DemoStore
 
 from ._logic import DemoCollectorCore
@@ -42,13 +43,9 @@ class DemoCollector(CoreNode):
             self.store, model_path=model_path, factory=self.factory, publish=self.publish,
             frame_id=p["frame_id"], max_poses=p["max_poses"],
             retrain_on_negative=p["retrain_on_negative"],
-            model_params={"n_components": p["n_components"],
-                          "negative_weight": p["train_negative_weight"],
-                          "random_state": p["random_seed"]},
+            model_params=collector_model_params(p),
             negative_push=p["negative_push"], negative_window=p["negative_window"],
-            negative_mode=p["negative_mode"], target_push=p["target_push"],
-            target_gain=p["target_gain"], target_ramp=p["target_ramp"],
-            target_margin=p["target_margin"],
+            negative_mode=p["negative_mode"], settings=target_settings(p),
             mark_timeout=p["mark_timeout"], min_extent=p["min_extent"],
             min_relative_extent=p["min_relative_extent"], log=self.get_logger())
         urdf = None

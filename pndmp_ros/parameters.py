@@ -1,17 +1,20 @@
 """Every parameter of every node: name, default, unit, range, description.
 
 The table is plain data (importable without ROS, checked against ``config/pndmp.yaml`` by
-the tests); :func:`declare_parameters` declares a node's parameters from it with a
-``ParameterDescriptor`` each (description with the unit, ``floating_point_range`` /
-``integer_range`` when bounded, ``read_only`` unless the value may change at run time), so
-``ros2 param describe`` shows them all.
+the tests; the collector's ``target_*`` entries are generated from the fields of
+``pndmp_core.dagger.TargetLoopSettings``, one parameter per field, and
+:func:`target_settings` maps them back); :func:`declare_parameters` declares a node's
+parameters from it with a ``ParameterDescriptor`` each (description with the unit,
+``floating_point_range`` / ``integer_range`` when bounded, ``read_only`` unless the value may
+change at run time), so ``ros2 param describe`` shows them all.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 from typing import Any, Optional
 
-__all__ = ["ParamSpec", "PARAMETERS", "declare_parameters", "describe", "SIM_CAMERA_POSE"]
+__all__ = ["ParamSpec", "PARAMETERS", "TARGET_PARAMETERS", "collector_model_params",
+           "declare_parameters", "describe", "target_settings", "SIM_CAMERA_POSE"]
 
 # world_from_camera of the simulated overhead camera's optical frame (x right, y down,
 # z forward): 0.85 m above the box centre (0.55, 0), looking down, image up = world +x.
@@ -40,6 +43,61 @@ class ParamSpec:
     def text(self):
         """Return the descriptor's description: the text, then the unit in brackets."""
         return f"{self.description} [{self.unit}]" if self.unit else self.description
+
+
+def _target_parameters():
+    """One ``target_<field>`` parameter per field of ``TargetLoopSettings``, in its order.
+
+    Generated from the fields' metadata (description, unit, range, the ROS default: the
+    collector's 3 mm margin, 0 for "no trust region", the grid as a list), so that the
+    collector's parameters and the loop's settings cannot drift apart.
+    """
+    from pndmp_core.dagger import settings_fields
+
+    specs = []
+    for name, _, default, meta in settings_fields():
+        number = isinstance(default, (int, float)) and not isinstance(default, bool)
+        text = f"target loop: {meta['doc']}"
+        specs.append(ParamSpec(f"target_{name}", default, text,
+                               meta["ros_unit"] if (number or isinstance(default, (bool, list)))
+                               else "",
+                               meta["low"] if number else None,
+                               meta["high"] if number else None))
+    return tuple(specs)
+
+
+TARGET_PARAMETERS = _target_parameters()
+"""The collector's ``target_*`` parameters (:func:`_target_parameters`)."""
+
+
+def target_settings(values=None):
+    """The ``TargetLoopSettings`` of a node's parameter values (``target_*``; defaults else).
+
+    ``target_trust_region`` 0 means no trust region, ``target_shape_window`` 0 the automatic
+    window; a value out of its field's range raises ``ValueError`` naming the field.
+    """
+    from pndmp_core.dagger import TargetLoopSettings
+
+    values = dict(values or {})
+    return TargetLoopSettings(**{spec.name[len("target_"):]: values.get(spec.name, spec.default)
+                                 for spec in TARGET_PARAMETERS})
+
+
+def collector_model_params(values=None):
+    """The PNDMP keyword arguments of the collector's fresh fit from its parameter values.
+
+    ``n_components``, ``train_negative_weight`` and ``random_seed``; every other setting is
+    PNDMP's default (the target loop's own model settings are applied on top by the
+    collector, as ``dagger`` does: ``TargetLoopSettings.model_params()``).
+    """
+    spec = describe("demo_collector")
+    values = dict(values or {})
+
+    def get(name):
+        return values.get(name, spec[name].default)
+
+    return {"n_components": get("n_components"), "negative_weight": get("train_negative_weight"),
+            "random_state": get("random_seed")}
 
 
 _FRAME = ParamSpec("frame_id", "world", "frame of every path and pose")
@@ -93,14 +151,7 @@ PARAMETERS = {
                                              "docs/method.md, section 7; the default) or "
                                              "informative (the rollout pushed into the "
                                              "obstacle)"),
-        ParamSpec("target_push", 1.2, "target loop: displacement as a fraction of the "
-                                      "deepest contact's depth", "fraction", 0.0, 100.0),
-        ParamSpec("target_gain", 0.6, "target loop: integral gain of the target per failure "
-                                      "region", "dimensionless", 0.0, 10.0),
-        ParamSpec("target_ramp", 60, "target loop: ramp of the force-domain bump", "samples",
-                  1, 100000),
-        ParamSpec("target_margin", 0.003, "target loop: clearance the negatives aim for "
-                                          "beyond the contacts' penetration", "m", 0.0, 1.0),
+        *TARGET_PARAMETERS,
         ParamSpec("mark_timeout", 5.0, "a mark_negative with no unmarked rollout waits this "
                                        "long for the next rollout", "s", 0.0, 3600.0),
         ParamSpec("min_extent", 0.001, "demonstrations that move less (largest per-axis "

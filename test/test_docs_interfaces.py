@@ -1,9 +1,10 @@
 """docs/ros-interfaces.md lists every endpoint, timer and parameter the code declares.
 
 The code's tables are read from the source with :mod:`ast`, without importing anything:
-``ENDPOINTS`` and ``TIMERS`` of ``pndmp_ros/_logic/wiring.py``, ``PARAMETERS`` of
-``pndmp_ros/parameters.py`` and the ``DeclareLaunchArgument`` calls of ``launch/*.launch.py``
-(so the test runs where rclpy and launch are missing, and it never loads them).
+``ENDPOINTS`` and ``TIMERS`` of ``pndmp_ros/_logic/wiring.py`` and the
+``DeclareLaunchArgument`` calls of ``launch/*.launch.py`` (so the test runs where rclpy and
+launch are missing, and it never loads them); ``PARAMETERS`` is imported from
+``pndmp_ros/parameters.py``, which needs no ROS (its target-loop entries are generated).
 
 The page has one ``## `node``` section per node, each with two Markdown tables:
 
@@ -110,9 +111,16 @@ def code_endpoints():
 
 
 def code_parameters():
-    """``{node: {name: spec dict}}`` from PARAMETERS."""
-    ev = _Evaluator(_module(PARAMETERS))
-    return {node: {s["name"]: s for s in specs} for node, specs in ev.name("PARAMETERS").items()}
+    """``{node: {name: spec dict}}`` from PARAMETERS.
+
+    Imported, not read: ``pndmp_ros.parameters`` needs no ROS, and the collector's
+    ``target_*`` entries are generated from ``pndmp_core.dagger.TargetLoopSettings``.
+    """
+    import dataclasses
+
+    from pndmp_ros.parameters import PARAMETERS as table
+
+    return {node: {s.name: dataclasses.asdict(s) for s in specs} for node, specs in table.items()}
 
 
 def code_launch_arguments():

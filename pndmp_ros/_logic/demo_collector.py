@@ -53,9 +53,9 @@ __all__ = ["DemoCollectorCore", "Reply"]
 
 _log = logging.getLogger(__name__)
 
-# the lambda path of a target-mode fit: one PNEM step at tol 1e-6, what the obstacles
-# benchmark measures the target loop with (a refit's cost)
-TARGET_REFIT = {"n_path_steps": 1, "path_tol": 1e-6}
+TARGET_REFIT = {}
+"""PNDMP settings of the target mode's fits on top of ``model_params``: none (the obstacles
+benchmark measures PNDMP's defaults, its 4-step lambda path included; issue 17)."""
 
 
 @dataclass
@@ -89,20 +89,18 @@ class DemoCollectorCore:
     negative_push : float, default=0.5
         Displacement of an informative negative, as a fraction of the contact depth.
     negative_window : int, default=30
-        Half-width in samples of the informative negative's window (and of a target loop's
-        failure region).
+        Half-width in samples of the informative negative's window (the target loop's is
+        ``settings.window``).
     negative_mode : {"target", "informative"}, default="target"
         How negative rollouts become training negatives (see the module docstring).
-    target_push : float, default=1.2
-        Target loop: informative displacement as a fraction of the deepest contact's depth.
-    target_gain : float, default=0.6
-        Target loop: integral gain.
-    target_ramp : int, default=60
-        Target loop: ramp (samples) of the force-domain bump.
-    target_margin : float, default=0.003
-        Target loop: clearance (m) the negatives aim for beyond the contacts' penetration
-        (the simulated demos' kinematic safety margin): without it the integral update
-        approaches contact from inside and a plan grazes for many cycles.
+    settings : TargetLoopSettings, optional
+        The target loop's settings (the node's ``target_*`` parameters, one per field:
+        :func:`pndmp_ros.parameters.target_settings`); None: those parameters' defaults,
+        ``margin`` 3 mm (the simulated demos' kinematic safety margin: without it the
+        integral update approaches contact from inside and a plan grazes for many cycles).
+    target_push, target_gain, target_ramp, target_margin : optional
+        Aliases of ``settings``' ``push``, ``gain``, ``ramp`` and ``margin`` (they replace
+        those fields when given).
     mark_timeout : float, default=5.0
         Seconds a ``mark_negative`` without an unmarked rollout waits for the next one.
     min_extent : float, default=0.001
@@ -121,8 +119,8 @@ class DemoCollectorCore:
                  max_poses=10000, retrain_on_negative=False, model_params=None,
                  negative_push=0.5, negative_window=30, mark_timeout=5.0, min_extent=0.001,
                  min_relative_extent=0.05, log=None, clock=time.monotonic,
-                 negative_mode="target", target_push=1.2, target_gain=0.6, target_ramp=60,
-                 target_margin=0.003):
+                 negative_mode="target", settings=None, target_push=None, target_gain=None,
+                 target_ramp=None, target_margin=None):
         self.store = store
         self.model_path = os.path.expanduser(os.fspath(model_path))
         self.factory = factory
@@ -137,10 +135,12 @@ class DemoCollectorCore:
             raise ValueError(f"negative_mode must be one of 'target', 'informative', got "
                              f"{negative_mode!r}.")
         self.negative_mode = negative_mode
-        self.target_push = float(target_push)
-        self.target_gain = float(target_gain)
-        self.target_ramp = int(target_ramp)
-        self.target_margin = float(target_margin)
+        if settings is None:
+            from ..parameters import target_settings
+            settings = target_settings()
+        aliases = {"push": target_push, "gain": target_gain, "ramp": target_ramp,
+                   "margin": target_margin}
+        self.settings = settings.replace(**{k: v for k, v in aliases.items() if v is not None})
         self.mark_timeout = float(mark_timeout)
         self.min_extent = float(min_extent)
         self.min_relative_extent = float(min_relative_extent)
@@ -338,12 +338,39 @@ class DemoCollectorCore:
         return negative_of(demo, push=self.negative_push, window=self.negative_window,
                            duration=None if trained is None else float(trained[0].duration_))
 
+    @property
+    def target_push(self):
+        """``settings.push``."""
+        return self.settings.push
+
+    @property
+    def target_gain(self):
+        """``settings.gain``."""
+        return self.settings.gain
+
+    @property
+    def target_ramp(self):
+        """``settings.ramp``."""
+        return self.settings.ramp
+
+    @property
+    def target_margin(self):
+        """``settings.margin`` (m)."""
+        return self.settings.margin
+
     def target_negatives(self, model, rows):
-        """Return the target loop's negatives of the stored negative ``rows`` (oldest first)."""
-        return target_negatives(model, rows, duration=float(model.duration_),
-                                push=self.target_push, gain=self.target_gain,
-                                window=self.negative_window, ramp=self.target_ramp,
-                                margin=self.target_margin)
+        """Return the target loop's negatives of the stored negative ``rows`` (oldest first).
+
+        As the core loop builds them (``settings``): the deficit of each rollout is its
+        deepest contact plus ``settings.margin``, at least ``settings.deficit_floor`` of the
+        positives' spread.
+        """
+        from pndmp_core.dagger import demos_spread
+
+        s = self.settings
+        floor = s.deficit_floor * demos_spread(model.positive_paths_, model.n_points)
+        return target_negatives(model, rows, duration=float(model.duration_), margin=s.margin,
+                                least_deficit=floor, **s.negatives_kwargs())
 
     @property
     def fit_params(self):
@@ -351,16 +378,14 @@ class DemoCollectorCore:
 
         In ``target`` mode the model is fitted with what the DAgger target loop sets before it
         refits (:meth:`pndmp_core.dagger.TargetLoopSettings.model_params`: no trust region)
-        and the lambda path of :data:`TARGET_REFIT`, so that the node trains exactly the model
+        (``settings``) and :data:`TARGET_REFIT` (none), so that the node trains exactly the model
         the obstacles benchmark measures for the target loop (``test_ros_collector_retrain``
         holds the two equal); an explicit ``model_params`` entry wins.
         """
         params = {}
         if self.negative_mode == "target":
-            from pndmp_core.dagger import TargetLoopSettings
-
             params.update(TARGET_REFIT)
-            params.update(TargetLoopSettings().model_params())
+            params.update(self.settings.model_params())
         params.update(self.model_params)
         return params
 
@@ -474,6 +499,7 @@ class DemoCollectorCore:
             how = "fresh fit"
         _, neg_rows = self.store.labelled()
         rows = [r for r in neg_rows if r.id in set(neg_ids)]
+        base.set_params(**self.settings.model_params())     # as dagger() refits (no trust region)
         base.partial_fit(negatives=self.target_negatives(base, rows), replace_negatives=True)
         return base, how
 
@@ -507,7 +533,8 @@ class DemoCollectorCore:
         if self.publish is not None and self.factory is not None:
             # the constraints first: a server that has the new model has them too
             self._constraints_seq = getattr(self, "_constraints_seq", 0) + 1
-            data = dict(self.stored_contacts().to_json(), retrain=self._constraints_seq)
+            data = dict(self.stored_contacts().to_json(), retrain=self._constraints_seq,
+                        settings=self.settings.to_dict())
             self.publish("constraints", self.factory.make("std_msgs/msg/String",
                                                           data=json.dumps(data)))
             self.publish("model", self.factory.make("std_msgs/msg/String", data=text))

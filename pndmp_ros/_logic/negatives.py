@@ -192,7 +192,7 @@ def _rollout_parts(demo, duration):
     return times, base, start, goal, contacts
 
 
-def target_negatives(model, demos, *, duration=None, margin=0.0, **kwargs):
+def target_negatives(model, demos, *, duration=None, margin=0.0, least_deficit=0.0, **kwargs):
     """Return the target loop's negatives for stored negative demonstrations (in store order).
 
     Parameters
@@ -206,10 +206,14 @@ def target_negatives(model, demos, *, duration=None, margin=0.0, **kwargs):
         The model's duration (s): rollouts are cut there (:func:`cut_settling_tail`).
     margin : float, default=0.0
         Clearance the negatives aim for (position units): a rollout's deficit is its deepest
-        contact's depth plus this (a robot's rollouts report penetrations, margin 0).
+        contact's depth (at least ``least_deficit``) plus this (a robot's rollouts report
+        penetrations, margin 0).
+    least_deficit : float, default=0.0
+        The least deficit of a rollout before the margin (``TargetLoopSettings``'
+        ``deficit_floor`` times the positives' spread, as the core loop takes it).
     **kwargs
         :class:`pndmp_core.dagger.TargetNegatives` parameters (push, gain, window, ramp,
-        domain, direction).
+        domain, direction, side_across).
 
     Returns
     -------
@@ -244,7 +248,7 @@ def target_negatives(model, demos, *, duration=None, margin=0.0, **kwargs):
             entry = states[key] = (state, times, start, goal, len(out))
             out.append(None)           # the task's negative, filled in below
         state = entry[0]
-        depth = max(c.depth for c in contacts)
+        depth = max(max(c.depth for c in contacts), float(least_deficit))
         state.add_failure(base, contacts, deficit=depth + float(margin))
     for state, times, start, goal, slot in states.values():
         out[slot] = {"times": np.asarray(times, float).copy(), "positions": state.negative(),

@@ -100,7 +100,9 @@ class TrajectoryServerCore:
         Guarded mode: contacts farther than this from the request's lambda = 0 plan are
         ignored, m.
     settings : TargetLoopSettings, optional
-        The guard's settings (shape bound, window, grid); the loop's defaults when None.
+        The guard's settings (shape bound, window, grid); the loop's defaults when None, and
+        the collector's (its ``target_*`` parameters) once a ``constraints`` message carries
+        them.
     """
 
     def __init__(self, factory=None, *, frame_id="world", negative_weight=0.5, duration=0.0,
@@ -139,8 +141,17 @@ class TrajectoryServerCore:
         from pndmp_core.dagger import StoredContacts
 
         data = json.loads(text)
+        settings = self.settings
+        if data.get("settings") is not None:    # the collector's target loop settings
+            from pndmp_core.dagger import TargetLoopSettings
+
+            try:
+                settings = TargetLoopSettings.from_dict(data["settings"])
+            except TypeError as exc:
+                raise ValueError(f"constraints settings refused: {exc}") from None
         self.contacts = StoredContacts.from_json(data)
         self.contacts_retrain = int(data.get("retrain", 0))
+        self.settings = settings
         self._guard_cache = {}
         self.log.info(f"constraints of retrain {self.contacts_retrain}: {len(self.contacts)} "
                       f"stored contacts, margin {self.contacts.margin * 1000:g} mm")

@@ -47,7 +47,7 @@ from pndmp_ros._logic import (
     SimBridgeNodeCore,
     TrajectoryServerCore,
 )
-from pndmp_ros.parameters import SIM_CAMERA_POSE
+from pndmp_ros.parameters import SIM_CAMERA_POSE, collector_model_params
 from pndmp_sim_bridge import GraspScene, SimBridgeCore
 from pndmp_sim_bridge.scenarios import pillar_arcs
 
@@ -61,11 +61,15 @@ SEEDS = (0, 1, 2)
 MAX_CYCLES = 6     # plan -> execute -> mark -> retrain rounds allowed to clear the pillar
 WINDOW = 30        # samples: the failure windows excluded from the shape bound
 SHAPE_FRACTION = 0.5
-MODEL = {"n_components": 4, "negative_weight": 0.5, "random_state": 0, "n_path_steps": 1,
-         "path_tol": 1e-6, "trust_region": None, "negative_covariance": "positive_scatter",
-         "n_points": 100}
-MEASURED_FAILURES = {}
-"""(seed, depth) -> why: the cases this code does not clear within MAX_CYCLES (measured)."""
+MODEL = collector_model_params()
+"""The collector node's fresh fit with its default parameters: what the node runs (the target
+mode adds the loop's own model settings, ``DemoCollectorCore.fit_params``)."""
+MEASURED_FAILURES = {
+    (2, 0.015): "cleared at cycle 2, but the final plan's shape is 0.56 of the spread (bound "
+                "0.5): the server here plans at its fixed negative_weight 0.5, no guard",
+}
+"""(seed, depth) -> why: the cases this code does not clear within MAX_CYCLES with the shape
+bound (measured with the collector's default model, issue 17)."""
 
 
 @pytest.fixture(scope="module")

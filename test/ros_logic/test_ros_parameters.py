@@ -1,6 +1,7 @@
 """The parameter table, config/pndmp.yaml and the wiring table agree (no ROS needed)."""
 import ast
 import os
+import re
 import sys
 import types
 
@@ -211,3 +212,81 @@ def test_sim_launch_turns_auto_mark_collisions_on():
         text = fh.read()
     assert '"auto_mark_collisions": True' in text
     assert "pndmp.launch.py" in text
+
+
+# --------------------------------------------------------------------------- target loop
+
+def test_every_target_loop_setting_is_one_collector_parameter_and_back():
+    import dataclasses
+
+    from pndmp_core.dagger import TargetLoopSettings
+    from pndmp_ros.parameters import TARGET_PARAMETERS, target_settings
+
+    fields = [f.name for f in dataclasses.fields(TargetLoopSettings)]
+    declared = [s.name for s in describe("demo_collector").values()
+                if s.name.startswith("target_")]
+    assert declared == [f"target_{f}" for f in fields] == [s.name for s in TARGET_PARAMETERS]
+    defaults = {s.name: s.default for s in describe("demo_collector").values()}
+    # the node's defaults are the loop's, but for the margin the rollouts need (3 mm)
+    assert target_settings(defaults) == TargetLoopSettings(margin=0.003) == target_settings()
+    changed = target_settings({"target_push": 0.9, "target_trust_region": 2.5,
+                               "target_lambda_grid": [0.0, 0.5, 1.0],
+                               "target_widening": "fallback"})
+    assert (changed.push, changed.trust_region, changed.lambda_grid, changed.widening) == (
+        0.9, 2.5, (0.0, 0.5, 1.0), "fallback")
+    assert target_settings({"target_trust_region": 0.0}).trust_region is None
+    with pytest.raises(ValueError, match=re.escape("push must be in (0, 100], got 0.0.")):
+        target_settings({"target_push": 0.0})
+    assert TargetLoopSettings.from_dict(changed.to_dict()) == changed
+
+
+def test_the_node_fits_and_runs_the_loop_the_obstacles_benchmark_measures(tmp_path):
+    """The collector with the node's default parameters and the benchmark's pillar case (the
+    collector's scenario run through the core loop) train the same PNDMP, and the loop
+    settings differ only in the margin its rollouts need; ROS-free."""
+    from pndmp_core.dagger import TargetLoopSettings
+    from pndmp_core.pndmp import PNDMP
+    from pndmp_experiments.obstacle_suite import PILLAR_MODEL
+    from pndmp_experiments.obstacles import TARGET_MODEL_SETTINGS
+    from pndmp_ros.parameters import collector_model_params, target_settings
+    from pndmp_ros.store import DemoStore
+
+    defaults = {s.name: s.default for s in describe("demo_collector").values()}
+    store = DemoStore.open_dir(tmp_path)
+    core = _logic.DemoCollectorCore(store, model_path=tmp_path / "model.json",
+                                    model_params=collector_model_params(defaults),
+                                    negative_mode=defaults["negative_mode"],
+                                    settings=target_settings(defaults))
+    try:
+        node = PNDMP(**core.fit_params).get_params()
+        # the benchmark: the pillar's model, no overrides, then what dagger() sets
+        benchmark = PNDMP(negative_weight=defaults["train_negative_weight"],
+                          **{**PILLAR_MODEL, **TARGET_MODEL_SETTINGS})
+        benchmark.set_params(**TargetLoopSettings().model_params())
+        assert node == benchmark.get_params()
+        assert TARGET_MODEL_SETTINGS == {}
+        assert core.settings == TargetLoopSettings().replace(margin=0.003)
+    finally:
+        core.shutdown()
+        store.close()
+
+
+def test_the_plan_service_guards_with_the_collectors_settings():
+    """The collector sends its ``target_*`` settings with the stored contacts; the server's
+    guard then runs with them (one loop, one set of settings)."""
+    import json
+
+    from pndmp_core.dagger import TargetLoopSettings
+    from pndmp_ros.parameters import target_settings
+
+    server = _logic.TrajectoryServerCore(plan_mode="guarded")
+    assert server.settings == TargetLoopSettings()
+    mine = target_settings({"target_shape_bound_fraction": 0.8, "target_max_widenings": 1})
+    contacts = {"margin": 0.003, "tips": [[0.1, 0.0, 0.2]], "normals": [[0.0, 0.0, -1.0]],
+                "depths": [0.004], "retrain": 3, "settings": mine.to_dict()}
+    assert server.set_constraints_json(json.dumps(contacts)) == 1
+    assert server.settings == mine
+    contacts["settings"] = {"shape_bound_fraction": -1.0}
+    with pytest.raises(ValueError, match="shape_bound_fraction must be in"):
+        server.set_constraints_json(json.dumps(contacts))
+    assert server.settings == mine and server.contacts_retrain == 3    # nothing half-applied
