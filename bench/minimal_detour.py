@@ -1,6 +1,7 @@
 """The minimal detour's sensitivity to its own settings, on cases of the obstacles benchmark.
 
 Run:  .venv/bin/python bench/minimal_detour.py [--cases SCENARIO:INDEX,...] [--seed 0]
+      .venv/bin/python bench/minimal_detour.py --shape out/obstacles/obstacles_partial.jsonl
 
 For each case (``obstacle_suite.case_specs(scenario, seed)[index]``) it solves the minimal
 detour (:func:`pndmp_experiments.minimal_detour.case_detour`) with the benchmark's settings
@@ -11,6 +12,14 @@ and the waypoints' alone from zero. Every row: cleared (by the case's executor),
 (RMSE to the lambda = 0 plan; mm in 3-D), its ratio to the benchmark setting's, QPs,
 clearance evaluations, solve time; and the largest difference between two solves with the
 benchmark setting (reproducibility). Timings are this machine's, under its load.
+
+``--shape FILE`` instead reads a benchmark run's ``obstacles_partial.jsonl`` and compares, per
+scenario (medians over the cases ``--method`` cleared), that method's final offset from the
+lambda = 0 plan with the minimal detour's: the deformation ratio, the width of each offset
+(the share of the motion's samples between the first and the last where ``|d|`` reaches
+half its peak), the ratio of the peaks, the clearance beyond the detour's (the overshoot),
+and the share of the method's mean square ``|d|^2`` along the start -> goal chord (retiming)
+and where the detour does not move (``|d| < 1 %`` of its peak).
 """
 from __future__ import annotations
 
@@ -32,7 +41,54 @@ def build_parser():
     parser.add_argument("--cases", default=DEFAULT_CASES,
                         help="comma-separated SCENARIO:INDEX (index into case_specs)")
     parser.add_argument("--seed", type=int, default=0, help="the benchmark's base seed")
+    parser.add_argument("--shape", metavar="FILE",
+                        help="compare a run's final offsets instead (obstacles_partial.jsonl)")
+    parser.add_argument("--method", default="PNDMP target", help="with --shape")
     return parser
+
+
+def _width(d):
+    idx = np.flatnonzero(d >= 0.5 * d.max())
+    return (idx[-1] - idx[0] + 1) / len(d)
+
+
+def compare_shapes(path, method):
+    """Print the ``--shape`` table (module docstring) of a benchmark's partial file."""
+    import json
+
+    from pndmp_experiments.minimal_detour import DETOUR
+
+    rows = {}
+    for line in open(path):
+        if not line.strip():
+            continue
+        item = json.loads(line)
+        recs = {r["method"]: r for r in item["records"]}
+        d = item["drawing"]
+        if method not in recs or DETOUR not in recs or not recs[method]["cleared"] \
+                or not recs[DETOUR]["cleared"] or "GMR-DMP (lambda=0)" not in d["paths"]:
+            continue
+        p0 = np.asarray(d["paths"]["GMR-DMP (lambda=0)"])
+        off_m = np.asarray(d["paths"][method]) - p0
+        off_d = np.asarray(d["paths"][DETOUR]) - p0
+        n_m, n_d = np.linalg.norm(off_m, axis=1), np.linalg.norm(off_d, axis=1)
+        axis = (p0[-1] - p0[0]) / np.linalg.norm(p0[-1] - p0[0])
+        still = n_d < 0.01 * n_d.max()
+        scale = 1e3 if d["unit"] == "m" else 1.0
+        rows.setdefault(d["scenario"], []).append([
+            recs[method]["deformation_ratio_to_detour"], _width(n_m), _width(n_d),
+            n_m.max() / n_d.max(),
+            scale * (recs[method]["final_clearance"] - recs[DETOUR]["final_clearance"]),
+            float(np.sum((off_m @ axis) ** 2) / np.sum(n_m ** 2)),
+            float(np.sum(n_m[still] ** 2) / np.sum(n_m ** 2))])
+    print(f"| scenario ({method}, cleared cases) | deformation / detour | width | detour's width"
+          " | peak / detour's | clearance beyond the detour's | along the chord | where the "
+          "detour is still |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    for scenario, vals in rows.items():
+        med = np.median(np.array(vals), axis=0)
+        print(f"| {scenario} ({len(vals)}) | " + " | ".join(f"{v:.3g}" for v in med) + " |")
+    return 0
 
 
 def _variants(case):
@@ -50,6 +106,8 @@ def _variants(case):
 
 def main(argv=None):
     args = build_parser().parse_args(argv)
+    if args.shape:
+        return compare_shapes(args.shape, args.method)
     from pndmp_experiments.minimal_detour import case_detour, lambda0_plan
     from pndmp_experiments.obstacle_suite import build_case, case_specs
 
