@@ -59,6 +59,7 @@ from .obstacle_suite import (GRADED_FRACTIONS, PILLAR_DEPTHS, SCENARIOS, build_c
                              case_specs, shape_outside_span)
 
 __all__ = ["DETOUR", "METHODS", "ORACLE", "TARGET_MODEL_SETTINGS", "available_methods",
+           "depth_notes",
            "merge_partial", "run_case", "run_obstacles"]
 
 logger = logging.getLogger(__name__)
@@ -330,6 +331,7 @@ def merge_partial(out_dir, partial_files, *, seed=0, max_iter=8, plot=True, note
     full = {s: len(case_specs(s, seed)) for s in SCENARIOS}
     figures = _plot(out_dir, drawings, records, methods) if plot and drawings else []
     notes = [note] if note else []
+    notes += depth_notes(records)
     notes += [f"{s}: {done.get(s, 0)} of {full[s]} cases completed" for s in SCENARIOS
               if done.get(s, 0) < full[s]]
     notes += _detour_notes(records, scenarios)
@@ -399,6 +401,7 @@ def run_obstacles(out_dir, seed=0, repeats=None, *, quick=False, scenarios=SCENA
     detail = _detail(records)
     figures = _plot(out_dir, drawings, records, run_methods) if plot else []
     notes = [f"{name}: not run ({why})" for name, why in unavailable.items()]
+    notes += depth_notes(records)
     notes += _detour_notes(records, scenarios)
     oracle_recs = [r for r in records if r["method"] == ORACLE]
     if oracle_recs:
@@ -410,6 +413,47 @@ def run_obstacles(out_dir, seed=0, repeats=None, *, quick=False, scenarios=SCENA
                   graded_fractions=list(GRADED_FRACTIONS), pillar_depths_m=list(PILLAR_DEPTHS),
                   records=records, table=table, detail=detail, notes=notes, figures=figures)
     return write_result(out_dir, "obstacles", result, started)
+
+
+def depth_notes(records, method="PNDMP target"):
+    """Issue 17's targets for ``method``: the graded circles and the boxes by depth.
+
+    One line per scenario with depths (cleared within ``max_iter``, and within 4, of the
+    cases at each depth), and two summary lines: every case up to 1.5 spreads deep (cleared,
+    and the share within 4) and the deeper ones, each with the cleared cases' median shape
+    (outside the obstacle's span) and deformation over the minimal detour's.
+    """
+    recs = [r for r in records if r["method"] == method
+            and r.get("meta", {}).get("depth_fraction") is not None]
+    if not recs:
+        return []
+    notes = []
+    for scenario in dict.fromkeys(r["scenario"] for r in recs):
+        sel = [r for r in recs if r["scenario"] == scenario]
+        parts = []
+        for f in sorted({r["meta"]["depth_fraction"] for r in sel}):
+            at = [r for r in sel if r["meta"]["depth_fraction"] == f]
+            ok = [r for r in at if r["cleared"]]
+            parts.append(f"{f:g}: {len(ok)}/{len(at)} ({sum(r['n_iter'] <= 4 for r in ok)} "
+                         f"in <= 4)")
+        notes.append(f"{method}, {scenario} by depth (cleared; within 4 iterations): "
+                     + ", ".join(parts))
+    shallow = [r for r in recs if r["meta"]["depth_fraction"] <= 1.5]
+    deep = [r for r in recs if r["meta"]["depth_fraction"] > 1.5]
+    for name, sel in (("up to 1.5 spreads", shallow), ("2 and 3 spreads", deep)):
+        if not sel:
+            continue
+        ok = [r for r in sel if r["cleared"]]
+        within = sum(r["n_iter"] <= 4 for r in ok)
+        ratios = [r["deformation_ratio_to_detour"] for r in ok
+                  if r.get("deformation_ratio_to_detour") is not None]
+        notes.append(f"{method}, circles and boxes {name}: {len(ok)}/{len(sel)} cleared, "
+                     f"{within}/{len(sel)} ({100 * within / len(sel):.0f} %) within 4 "
+                     f"iterations; of the cleared, median shape RMSE "
+                     f"{np.median([r['shape'] for r in ok]) if ok else float('nan'):.3g}"
+                     + (f", median deformation / minimal detour {np.median(ratios):.3g}"
+                        if ratios else ""))
+    return notes
 
 
 def _label(scenario):

@@ -205,11 +205,91 @@ def suite(scenarios, seeds, settings, model_kwargs, max_iter=8, n_jobs=1, widths
     return rows
 
 
+def lock_phase(weights_too=False):
+    """Prototype (monkeypatch, this process only): the signed M-step keeps each component's
+    phase coordinate at the positives' mean (its timing), and with ``weights_too`` its
+    weight at the positives' mass; the gradient fallback never moves the phase either."""
+    from pndmp_core.mixture import _mstep, _pnem
+
+    estimate, gradient = _mstep.estimate_signed_parameters, _mstep.gradient_mean_step
+
+    def locked(U, resp_u, V, resp_v, negative_weight, **kw):
+        (w, m, c), info = estimate(U, resp_u, V, resp_v, negative_weight, **kw)
+        if negative_weight > 0 and V is not None and V.shape[0] and resp_v is not None:
+            pos_mass, ubar, s_pos = _mstep.weighted_moments(U, resp_u)
+            m = m.copy()
+            m[:, 0] = ubar[:, 0]
+            if kw.get("negative_covariance") == "positive_scatter":
+                off = m - ubar
+                c = _mstep.floor_eigenvalues(s_pos + off[:, :, None] * off[:, None, :],
+                                             kw.get("reg", 1e-6))
+            if weights_too:
+                w = pos_mass / pos_mass.sum()
+        return (w, m, c), info
+
+    def fallback(U, resp_u, V, resp_v, negative_weight, means, **kw):
+        out = gradient(U, resp_u, V, resp_v, negative_weight, means, **kw)
+        out = np.array(out, copy=True)
+        out[:, 0] = np.asarray(means)[:, 0]
+        return out
+
+    _pnem.estimate_signed_parameters = locked
+    _pnem.gradient_mean_step = fallback
+
+
+def timing(specs, settings, lock, max_iter=8):
+    """How much of the final plan's change is along the path (timing) and how much across.
+
+    Per case: cleared, iterations, the deformation (RMSE to p0 over the motion) and, outside
+    the failure windows, the RMS of the change along p0's tangent and across it, for the
+    current M-step or a prototype that locks each component's phase (:func:`lock_phase`).
+    """
+    from pndmp_core.dagger import TargetLoopSettings
+    from pndmp_experiments.obstacle_suite import build_case
+    if lock != "none":
+        lock_phase(weights_too=lock == "phase+weights")
+    print(f"timing, lock {lock}: case, cleared, iterations, deformation, outside the "
+          f"windows: along, across (position units)")
+    rows = []
+    for spec in specs:
+        case = build_case(spec)
+        try:
+            model = case.make_model(case.negative_weight)
+            res = dagger(model, case.start, case.goal, case.make_executor(), max_iter=max_iter,
+                         positives_for_shape=case.positives, negative="target",
+                         settings=TargetLoopSettings(**settings))
+        finally:
+            case.close()
+        p0 = res.targets.p0
+        last = np.asarray(res.iterations[-1].trajectory.position)[:len(p0)]
+        tangent = np.gradient(p0, axis=0)
+        tangent /= np.maximum(np.linalg.norm(tangent, axis=1, keepdims=True), 1e-12)
+        d = last - p0
+        along = np.sum(d * tangent, axis=1)
+        across = d - along[:, None] * tangent
+        out = ~res.targets.windows(TargetLoopSettings(**settings).effective_shape_window)
+        row = (case.scenario, case.name, res.success, res.n_iter,
+               float(np.sqrt(np.mean(np.sum(d ** 2, axis=1)))),
+               float(np.sqrt(np.mean(along[out] ** 2))),
+               float(np.sqrt(np.mean(np.sum(across[out] ** 2, axis=1)))))
+        rows.append(row)
+        print(f"{row[0]:15s} {row[1]:30s} {'yes' if row[2] else 'no ':3s} {row[3]:2d} "
+              f"{row[4]:8.4f} {row[5]:8.4f} {row[6]:8.4f}", flush=True)
+    ok = [r for r in rows if r[2]]
+    print(f"cleared {len(ok)}/{len(rows)}, mean iterations "
+          f"{np.mean([r[3] for r in ok]) if ok else float('nan'):.2f}; median deformation "
+          f"{np.median([r[4] for r in rows]):.4f}, along {np.median([r[5] for r in rows]):.4f},"
+          f" across {np.median([r[6] for r in rows]):.4f}")
+    return rows
+
+
 def build_parser():
     """The command line of this script (importable, so that the docs test can check it)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("scenario", choices=["obstacle2d", "one-sided", "obstacle3d", "graded",
-                                         "suite"])
+                                         "suite", "timing"])
+    ap.add_argument("--lock", default="none", choices=["none", "phase", "phase+weights"],
+                    help="timing: the M-step prototype (lock_phase)")
     ap.add_argument("--scenarios", default="box2d-inside,box2d-outside",
                     help="suite: the benchmark's scenarios, comma-separated")
     ap.add_argument("--widths", default="", help="suite: box widths to keep (all when empty)")
@@ -241,6 +321,17 @@ def main(argv=None):
               ast.literal_eval(args.settings), mk, args.max_iter, args.jobs,
               widths=tuple(float(w) for w in args.widths.split(",")) if args.widths else None,
               fractions=fractions)
+    elif args.scenario == "timing":
+        from pndmp_experiments.obstacle_suite import case_specs
+        seeds = [int(v) for v in args.seeds.split(",")]
+        fractions = tuple(float(f) for f in args.fractions.split(","))
+        widths = tuple(float(w) for w in args.widths.split(",")) if args.widths else None
+        specs = [sp for sc in args.scenarios.split(",") for sp in case_specs(sc, 0)
+                 if sp[1] in seeds and (not isinstance(sp[2], tuple) or (
+                     sp[2][1] in fractions and (widths is None or sp[2][0] in widths)))
+                 and (isinstance(sp[2], tuple) or sp[2] is None or sp[2] in fractions
+                      or sc == "obstacle2d")]
+        timing(specs, ast.literal_eval(args.settings), args.lock, args.max_iter)
     elif args.scenario == "graded":
         graded([int(s) for s in args.seeds.split(",")], dk, mk, args.sides.split(","),
                tuple(float(f) for f in args.fractions.split(",")))

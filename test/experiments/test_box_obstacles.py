@@ -136,3 +136,22 @@ def test_a_box_whose_contacts_do_not_say_the_side_is_passed_by_trying_both():
     # the rule of before (every contact says the side): pushed up into the box, never clear
     before = _box_run(spec, side_across=0.0)
     assert not before.success and before.targets.regions[0].direction[1] < -0.9
+
+
+def test_the_benchmark_notes_the_targets_by_depth():
+    from pndmp_experiments.obstacles import depth_notes
+
+    def rec(scenario, f, cleared, n_iter, shape=0.1):
+        return dict(method="PNDMP target", scenario=scenario, cleared=cleared, n_iter=n_iter,
+                    shape=shape, meta=dict(depth_fraction=f), deformation_ratio_to_detour=2.0)
+
+    records = [rec("box2d-inside", 0.5, True, 2), rec("box2d-inside", 0.5, True, 6),
+               rec("box2d-inside", 3.0, False, 8), rec("graded2d-outside", 1.5, True, 3),
+               dict(rec("box2d-inside", 0.5, False, 8), method="oracle")]
+    notes = depth_notes(records)
+    assert notes[0] == ("PNDMP target, box2d-inside by depth (cleared; within 4 iterations): "
+                        "0.5: 2/2 (1 in <= 4), 3: 0/1 (0 in <= 4)")
+    assert notes[2].startswith("PNDMP target, circles and boxes up to 1.5 spreads: 3/3 "
+                               "cleared, 2/3 (67 %) within 4 iterations")
+    assert notes[3].startswith("PNDMP target, circles and boxes 2 and 3 spreads: 0/1 cleared")
+    assert depth_notes([r for r in records if r["method"] == "oracle"]) == []
