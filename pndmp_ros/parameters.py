@@ -71,10 +71,11 @@ TARGET_PARAMETERS = _target_parameters()
 
 
 def target_settings(values=None):
-    """The ``TargetLoopSettings`` of a node's parameter values (``target_*``; defaults else).
+    """Return the ``TargetLoopSettings`` of a node's parameter values (``target_*``).
 
-    ``target_trust_region`` 0 means no trust region, ``target_shape_window`` 0 the automatic
-    window; a value out of its field's range raises ``ValueError`` naming the field.
+    Parameters missing from ``values`` take their defaults; ``target_trust_region`` 0 means
+    no trust region, ``target_shape_window`` 0 the automatic window; a value out of its
+    field's range raises ``ValueError`` naming the field.
     """
     from pndmp_core.dagger import TargetLoopSettings
 
@@ -84,7 +85,7 @@ def target_settings(values=None):
 
 
 def collector_model_params(values=None):
-    """The PNDMP keyword arguments of the collector's fresh fit from its parameter values.
+    """Return the PNDMP keyword arguments of the collector's fresh fit from its parameters.
 
     ``n_components``, ``train_negative_weight`` and ``random_seed``; every other setting is
     PNDMP's default (the target loop's own model settings are applied on top by the
