@@ -313,21 +313,21 @@ class TrajectoryServerCore:
         """One line search of the guard for a request (uncached)."""
         from pndmp_core.dagger import constraints_for_plan, guard_line_search
 
-        first = model.generate(start, goal, duration=duration, n_points=n_points,
-                               negative_weight=0.0)
-        p0 = np.asarray(first.position, float)[:int(first.end_index) + 1]
+        search = _UpToTheEnd(model)
+        p0 = np.asarray(search.generate(start, goal, duration=duration, n_points=n_points,
+                                        negative_weight=0.0).position, float)
         constraints = constraints_for_plan(p0, self.contacts, radius=self.constraint_radius,
                                            need_factor=self.settings.need_factor)
         if len(constraints) == 0:
-            return 0.0, " (guarded: no stored contact near this plan)", first
-        step = guard_line_search(model, start, goal, constraints, self.settings, p0=p0,
+            return 0.0, " (guarded: no stored contact near this plan)", None
+        step = guard_line_search(search, start, goal, constraints, self.settings, p0=p0,
                                  duration=duration, n_points=n_points)
         record = step.record
         limited = f", {record.limited_by}" if record.limited_by else ""
         return float(step.negative_weight), (
             f" (guarded: {len(constraints)} contacts near, min slack "
             f"{record.min_slack * 1000:.1f} mm, shape {record.shape_to_p0 * 1000:.1f} mm of "
-            f"bound {record.bound * 1000:.1f} mm{limited})"), step.trajectory
+            f"bound {record.bound * 1000:.1f} mm{limited})"), None
 
     # ------------------------------------------------------------------ messages
     def handle_plan(self, request, now):
@@ -381,3 +381,22 @@ def _given(q):
     if not np.all(np.isfinite(q)) or norm == 0 or np.allclose(q / norm, [0, 0, 0, 1]):
         return None
     return q / norm
+
+
+class _UpToTheEnd:
+    """The model for the guard's line search: plans up to the motion's end (x = 1) only.
+
+    The search compares positions up to x = 1, which are the same to the last bit with or
+    without the settling tail (the rollout is causal), and a plan without its tail costs about
+    half (``bench/ros_plan.py``); the chosen lambda's plan is then generated in full.
+    """
+
+    def __init__(self, model):
+        self._model = model
+
+    def generate(self, *args, **kwargs):
+        kwargs["settle"] = False
+        return self._model.generate(*args, **kwargs)
+
+    def __getattr__(self, name):
+        return getattr(self._model, name)
