@@ -52,8 +52,34 @@ def _width(d):
     return (idx[-1] - idx[0] + 1) / len(d)
 
 
-def compare_shapes(path, method):
-    """Print the ``--shape`` table (module docstring) of a benchmark's partial file."""
+_LAMBDA0, _BUILT = {}, set()
+
+
+def _lambda0(scenario, name, seed):
+    """The lambda = 0 plan of the case ``name`` (built again: one fit, or one scene)."""
+    from pndmp_experiments.minimal_detour import lambda0_plan
+    from pndmp_experiments.obstacle_suite import build_case, case_specs
+
+    for spec in case_specs(scenario, seed):
+        if (scenario, name) in _LAMBDA0:
+            break
+        if spec in _BUILT:
+            continue
+        _BUILT.add(spec)
+        case = build_case(spec)
+        try:
+            _LAMBDA0[(scenario, case.name)] = lambda0_plan(case)[1]
+        finally:
+            case.close()
+    return _LAMBDA0[(scenario, name)]
+
+
+def compare_shapes(path, method, seed=0):
+    """Print the ``--shape`` table (module docstring) of a benchmark's partial file.
+
+    The lambda = 0 plan is the drawing's ``p0``, or the lambda = 0 method's path, or (a run
+    without either) the case built again at ``seed``.
+    """
     import json
 
     from pndmp_experiments.minimal_detour import DETOUR
@@ -66,9 +92,12 @@ def compare_shapes(path, method):
         recs = {r["method"]: r for r in item["records"]}
         d = item["drawing"]
         if method not in recs or DETOUR not in recs or not recs[method]["cleared"] \
-                or not recs[DETOUR]["cleared"] or "GMR-DMP (lambda=0)" not in d["paths"]:
+                or not recs[DETOUR]["cleared"]:
             continue
-        p0 = np.asarray(d["paths"]["GMR-DMP (lambda=0)"])
+        p0 = d.get("p0", d["paths"].get("GMR-DMP (lambda=0)"))
+        if p0 is None:                   # a run before the drawings kept p0: rebuild it
+            p0 = _lambda0(d["scenario"], d["name"], seed)
+        p0 = np.asarray(p0)
         off_m = np.asarray(d["paths"][method]) - p0
         off_d = np.asarray(d["paths"][DETOUR]) - p0
         n_m, n_d = np.linalg.norm(off_m, axis=1), np.linalg.norm(off_d, axis=1)
@@ -107,7 +136,7 @@ def _variants(case):
 def main(argv=None):
     args = build_parser().parse_args(argv)
     if args.shape:
-        return compare_shapes(args.shape, args.method)
+        return compare_shapes(args.shape, args.method, args.seed)
     from pndmp_experiments.minimal_detour import case_detour, lambda0_plan
     from pndmp_experiments.obstacle_suite import build_case, case_specs
 

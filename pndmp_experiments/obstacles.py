@@ -256,7 +256,7 @@ def run_case(spec, methods, max_iter=8, n_components_2d=8, report=None):
     drawing = dict(scenario=case.scenario, name=case.name, unit=case.unit, meta=case.meta,
                    shape=case.shape, positives=[np.asarray(p) for _, p in case.positives],
                    paths={n: o["path"] for n, o in per_method.items()
-                          if o["path"] is not None})
+                          if o["path"] is not None}, p0=p0)
     return records, drawing
 
 
