@@ -205,49 +205,17 @@ def suite(scenarios, seeds, settings, model_kwargs, max_iter=8, n_jobs=1, widths
     return rows
 
 
-def lock_phase(weights_too=False):
-    """Prototype (monkeypatch, this process only): the signed M-step keeps each component's
-    phase coordinate at the positives' mean (its timing), and with ``weights_too`` its
-    weight at the positives' mass; the gradient fallback never moves the phase either."""
-    from pndmp_core.mixture import _mstep, _pnem
-
-    estimate, gradient = _mstep.estimate_signed_parameters, _mstep.gradient_mean_step
-
-    def locked(U, resp_u, V, resp_v, negative_weight, **kw):
-        (w, m, c), info = estimate(U, resp_u, V, resp_v, negative_weight, **kw)
-        if negative_weight > 0 and V is not None and V.shape[0] and resp_v is not None:
-            pos_mass, ubar, s_pos = _mstep.weighted_moments(U, resp_u)
-            m = m.copy()
-            m[:, 0] = ubar[:, 0]
-            if kw.get("negative_covariance") == "positive_scatter":
-                off = m - ubar
-                c = _mstep.floor_eigenvalues(s_pos + off[:, :, None] * off[:, None, :],
-                                             kw.get("reg", 1e-6))
-            if weights_too:
-                w = pos_mass / pos_mass.sum()
-        return (w, m, c), info
-
-    def fallback(U, resp_u, V, resp_v, negative_weight, means, **kw):
-        out = gradient(U, resp_u, V, resp_v, negative_weight, means, **kw)
-        out = np.array(out, copy=True)
-        out[:, 0] = np.asarray(means)[:, 0]
-        return out
-
-    _pnem.estimate_signed_parameters = locked
-    _pnem.gradient_mean_step = fallback
-
-
 def timing(specs, settings, lock, max_iter=8):
     """How much of the final plan's change is along the path (timing) and how much across.
 
     Per case: cleared, iterations, the deformation (RMSE to p0 over the motion) and, outside
-    the failure windows, the RMS of the change along p0's tangent and across it, for the
-    current M-step or a prototype that locks each component's phase (:func:`lock_phase`).
+    the failure windows, the RMS of the change along p0's tangent and across it. ``lock``
+    names the M-step in force (printed): the prototype that locks each component's phase
+    patches pndmp_core's private M-step, so it lives outside the package, in
+    ``bench/lock_phase.py``, which applies it and then calls this.
     """
     from pndmp_core.dagger import TargetLoopSettings
     from pndmp_experiments.obstacle_suite import build_case
-    if lock != "none":
-        lock_phase(weights_too=lock == "phase+weights")
     print(f"timing, lock {lock}: case, cleared, iterations, deformation, outside the "
           f"windows: along, across (position units)")
     rows = []
@@ -289,7 +257,8 @@ def build_parser():
     ap.add_argument("scenario", choices=["obstacle2d", "one-sided", "obstacle3d", "graded",
                                          "suite", "timing"])
     ap.add_argument("--lock", default="none", choices=["none", "phase", "phase+weights"],
-                    help="timing: the M-step prototype (lock_phase)")
+                    help="timing: the M-step's label (the phase-lock prototype itself: "
+                         "python bench/lock_phase.py)")
     ap.add_argument("--scenarios", default="box2d-inside,box2d-outside",
                     help="suite: the benchmark's scenarios, comma-separated")
     ap.add_argument("--widths", default="", help="suite: box widths to keep (all when empty)")
