@@ -99,7 +99,30 @@ class TipRecorder:
                 np.asarray(self.orientations)[keep])
 
 
-class ArmExecutorCore:
+class _FromDescription:
+    """The chain and a :class:`TipRecorder` from URDF text (the executor's and the recorder's).
+
+    Uses the owner's ``base_frame``, ``tip_frame``, ``joint_names``, ``log`` and ``_lock``.
+    """
+
+    _what = "kinematics"
+
+    def set_robot_description(self, urdf):
+        """Build the chain from URDF text; returns it (None, logged, on a bad URDF)."""
+        try:
+            chain = chain_from_description(urdf, self.base_frame, self.tip_frame,
+                                           self.joint_names)
+        except URDFError as exc:
+            self.log.error(f"robot_description refused: {exc}")
+            return None
+        with self._lock:
+            self.chain, self.recorder = chain, TipRecorder(chain)
+        self.log.info(f"{self._what}: {chain.base_link} -> {chain.tip_link}, joints "
+                      f"{', '.join(chain.joint_names)}")
+        return chain
+
+
+class ArmExecutorCore(_FromDescription):
     """Plans in, joint trajectories out, rollouts recorded back (see the module docstring).
 
     Parameters
@@ -137,21 +160,6 @@ class ArmExecutorCore:
         self._lock = threading.Lock()
 
     # ------------------------------------------------------------------ inputs
-    def set_robot_description(self, urdf):
-        """Build the chain from URDF text; returns it (or None, logged, on a bad URDF)."""
-        try:
-            chain = chain_from_description(urdf, self.base_frame, self.tip_frame,
-                                           self.joint_names)
-        except URDFError as exc:
-            self.log.error(f"robot_description refused: {exc}")
-            return None
-        with self._lock:
-            self.chain = chain
-            self.recorder = TipRecorder(chain)
-        self.log.info(f"kinematics: {chain.base_link} -> {chain.tip_link}, joints "
-                      f"{', '.join(chain.joint_names)}")
-        return chain
-
     def on_robot_description(self, msg):
         """std_msgs/String on ``robot_description`` (latched)."""
         return self.set_robot_description(msg.data)
@@ -281,7 +289,7 @@ def trim_still_ends(times, positions, orientations, started, tolerance=STILL_TOL
     return t - t[0], positions[keep], orientations[keep], started + float(times[lo])
 
 
-class DemoRecorder:
+class DemoRecorder(_FromDescription):
     """``record_demonstration`` (std_srvs/SetBool): true starts, false stops and stores.
 
     Parameters
@@ -298,6 +306,8 @@ class DemoRecorder:
     log : logger-like, optional
     """
 
+    _what = "recording kinematics"
+
     def __init__(self, store_demonstration, *, frame_id="world", base_frame="", tip_frame="",
                  joint_names=(), still_tolerance=STILL_TOLERANCE, log=None):
         self.store_demonstration = store_demonstration
@@ -310,19 +320,6 @@ class DemoRecorder:
         self.recorder = None
         self._error = None
         self._lock = threading.Lock()
-
-    def set_robot_description(self, urdf):
-        """Build the chain from URDF text; returns it (None, logged, on a bad URDF)."""
-        try:
-            chain = chain_from_description(urdf, self.base_frame, self.tip_frame,
-                                           self.joint_names)
-        except URDFError as exc:
-            self.log.error(f"robot_description refused: {exc}")
-            return None
-        with self._lock:
-            self.chain, self.recorder = chain, TipRecorder(chain)
-        self.log.info(f"recording kinematics: {chain.base_link} -> {chain.tip_link}")
-        return chain
 
     def on_joint_state(self, msg):
         """sensor_msgs/JointState: one sample while recording."""
