@@ -246,12 +246,20 @@ def target_failure(state, constraints, plan, outcome, need_factor, least_deficit
         if measured > 0:
             deficit = measured
     deficit = max(deficit, least_deficit) + float(margin)
+    flips = {id(r): r.flips for r in state.regions}
     state.add_failure(plan, contacts, deficit=deficit)
+    swept = [r for r in state.regions if r.sweep > 0 and r.flips != flips.get(id(r), 0)]
     scale = deficit / depth.max() if depth.max() > 0 else 1.0
     index = np.array([int(c.index) for c in contacts])
     constraints.add(plan, index, _away(state, index), need_factor * scale * depth)
-    # a blind region's direction may have turned: every stored contact follows its region
+    # a blind region's direction may have turned: every stored contact follows its region,
+    # and one that tries the other side asks for its sweep beyond p0 there
     constraints.away = _away(state, constraints.index)
+    for region in swept:
+        inside = (constraints.index >= region.lo - state.window) & (
+            constraints.index <= region.hi + state.window)
+        constraints.ref[inside] = state.p0[constraints.index[inside]]
+        constraints.need[inside] = region.sweep
     return state.negative()
 
 

@@ -129,6 +129,10 @@ class FailureRegion:
     flips : int
         How many times the guessed direction was reversed (or set by the first contacts
         that said the side).
+    sweep : float
+        A blind region's reach on its current side: twice the farthest the last blind plan
+        got from ``p0`` on the other side (position units; 0 before the first reversal). The
+        target is at least this long, and the region's stored contacts ask for it.
     """
 
     lo: int
@@ -140,6 +144,7 @@ class FailureRegion:
     history: list = field(default_factory=list)
     blind: bool = False
     flips: int = 0
+    sweep: float = 0.0
 
 
 class TargetNegatives:
@@ -176,9 +181,10 @@ class TargetNegatives:
         contacts (depth times across part). A region none of whose contacts does (a path
         through a box, every normal the nearest side face's, along the motion) is *blind*:
         its direction is the sum of the across parts (which the path's curvature sets, not
-        the obstacle), reversed, with its target, at every further blind failure (the plan
-        sweeps both sides with a growing reach) and set by the first contacts that say the
-        side. 0: every contact says it (the rule of before).
+        the obstacle), reversed, with its target, at every further blind failure, the reach
+        doubling each time (``FailureRegion.sweep``: the plan sweeps both sides, twice as far
+        as it got on the other), and set by the first contacts that say the side. 0: every
+        contact says it (the rule of before).
     """
 
     def __init__(self, p0, times, settings, *, c=1.0, push=1.2, gain=0.6, window=30, ramp=60,
@@ -275,8 +281,14 @@ class TargetNegatives:
                                        blind=blind)
                 self.regions.append(region)
             elif region.blind and self.direction == "fixed":
-                if blind:                      # still no side: try the other one
+                if blind:                      # still no side: try the other one, twice as far
+                    idx = index[members]
+                    reached = float(np.max((plan[idx] - self.p0[idx]) @ -region.direction))
+                    region.sweep = 2.0 * max(reached, region.sweep, 0.0)
                     self._redirect(region, -region.direction)
+                    g = float(np.linalg.norm(region.target[region.deepest]))
+                    if g > 1e-12 and g < region.sweep:
+                        region.target = region.target * (region.sweep / g)
                 elif np.linalg.norm(wn) > 1e-12:    # the first contacts that say the side
                     region.blind = False
                     self._redirect(region, wn / np.linalg.norm(wn))

@@ -126,12 +126,14 @@ def _box_run(spec, **settings):
 def test_a_box_whose_contacts_do_not_say_the_side_is_passed_by_trying_both():
     """A narrow box hanging into the arcs 1.5 spreads deep: every contact of the plan is a side
     face's (along the motion), whose across parts (the path's curvature) point the wrong way.
-    The loop's region is blind: it tries one side, then the other, until contacts say which."""
+    The loop's region is blind: it tries one side, then the other twice as far, until the
+    contacts say which or the plan clears (measured: cleared at the 3rd rollout, 1 reversal,
+    the region still blind)."""
     spec = ("box2d-outside", 0, (0.1, 1.5))
     res = _box_run(spec)
     region = res.targets.regions[0]
-    assert res.success and res.n_iter <= 8, [r.min_clearance for r in res.iterations]
-    assert region.flips >= 1 and not region.blind
+    assert res.success and res.n_iter <= 6, [r.min_clearance for r in res.iterations]
+    assert region.flips >= 1 and region.sweep > 0
     assert region.direction[1] > 0.9            # into the box: up, so the plan went under it
     # the rule of before (every contact says the side): pushed up into the box, never clear
     before = _box_run(spec, side_across=0.0)
