@@ -17,6 +17,9 @@ in this run:
 - ``handle_plan`` of :class:`TrajectoryServerCore` (plan + response build), in this process,
   with the rclpy factory's fast path and with the generic per-message factory;
 - the Path build alone (``arrays_to_path``), fast path and generic;
+- ``handle_plan`` (fast path) with a model that has a lambda path, fixed at lambda 0.5 and
+  guarded with 0, 10 and 50 stored contacts, every request new to the server (a table of its
+  own, ratios against the fixed ``handle_plan``: issue 17 asks for at most 3x);
 - the floor no server can beat: rclpy ``serialize_message`` + ``deserialize_message`` of the
   same response (and each alone).
 
@@ -97,6 +100,34 @@ def poses_table(model):
     print()
 
 
+def guard_model():
+    """The guard's model: the benchmark's positives plus one negative (the arc 3 cm down)."""
+    positives = _demos()
+    t, p = positives[2]
+    negative = (t, p - np.outer(np.sin(np.pi * t / t[-1]), [0.0, 0.0, 0.03]))
+    return PNDMP(n_components=4, negative_weight=0.5, random_state=SEED, n_path_steps=1,
+                 trust_region=None).fit(positives, [negative])
+
+
+def guard_core(factory, model, mode, n_contacts):
+    """A server core on ``model`` in ``mode`` with ``n_contacts`` stored contacts.
+
+    The contacts lie under the middle of the lambda = 0 plan (30-60 % of it, where a detour
+    can lift): normals -z, depth 4 mm, the collector's 3 mm margin.
+    """
+    from pndmp_core.dagger import StoredContacts
+
+    core = TrajectoryServerCore(factory, negative_weight=0.5, plan_mode=mode, log=_Quiet())
+    core.set_model(model)
+    if n_contacts:
+        first = model.generate(START, GOAL, negative_weight=0.0)
+        p0 = first.position[:first.end_index + 1]          # up to x = 1
+        idx = np.linspace(0.3 * len(p0), 0.6 * len(p0), n_contacts).astype(int)
+        core.contacts = StoredContacts(p0[idx], np.tile([0.0, 0.0, -1.0], (n_contacts, 1)),
+                                       np.full(n_contacts, 0.004), margin=0.003)
+    return core
+
+
 def guard_table(repeats=50):
     """Print ``TrajectoryServerCore.plan`` times: fixed vs guarded with 0, 10, 50 contacts.
 
@@ -105,15 +136,7 @@ def guard_table(repeats=50):
     -z, depth 4 mm, the collector's 3 mm margin), so every one is near the request. Plain
     ``plan`` (no message building): the guard's cost is the line search's plans.
     """
-    from pndmp_core.dagger import StoredContacts
-
-    positives = _demos()
-    t, p = positives[2]
-    negative = (t, p - np.outer(np.sin(np.pi * t / t[-1]), [0.0, 0.0, 0.03]))
-    model = PNDMP(n_components=4, negative_weight=0.5, random_state=SEED, n_path_steps=1,
-                  trust_region=None).fit(positives, [negative])
-    first = model.generate(START, GOAL, negative_weight=0.0)
-    p0 = first.position[:first.end_index + 1]          # up to x = 1
+    model = guard_model()
     rows = [("fixed (negative_weight 0.5)", "fixed", 0, True)]
     rows += [(f"guarded, {k} contacts, {'new' if cold else 'repeated'} request", "guarded",
               k, cold) for k in (0, 10, 50) for cold in (True, False)]
@@ -124,12 +147,7 @@ def guard_table(repeats=50):
     print("-" * 86)
     base = None
     for name, mode, k, cold in rows:
-        core = TrajectoryServerCore(None, negative_weight=0.5, plan_mode=mode, log=_Quiet())
-        core.set_model(model)
-        if k:       # under the middle of the motion (30-60 % of it), where a detour can lift
-            idx = np.linspace(0.3 * len(p0), 0.6 * len(p0), k).astype(int)
-            core.contacts = StoredContacts(p0[idx], np.tile([0.0, 0.0, -1.0], (k, 1)),
-                                           np.full(k, 0.004), margin=0.003)
+        core = guard_core(None, model, mode, k)
         samples = []
         for _ in range(repeats):
             if cold:
@@ -300,6 +318,16 @@ def ros_table(model, model_path, args):
                 lambda f=factory, r=result: cv.arrays_to_path(
                     f, r.times, r.positions, frame_id="world", stamp=now,
                     orientations=r.orientation))
+        # the guard in handle_plan (issue 17, section 3): the lambda-path model, fixed at 0.5
+        # against guarded with 0, 10, 50 stored contacts, every request new to the server
+        guarded = guard_model()
+        for mode, k in (("fixed", 0), ("guarded", 0), ("guarded", 10), ("guarded", 50)):
+            c = guard_core(fast, guarded, mode, k)
+
+            def handle(c=c):
+                c._guard_cache.clear()
+                return c.handle_plan(request, now)
+            measures[_guard_row(mode, k)] = handle
         response_type = type(response)
         measures["serialise (rclpy)"] = lambda: serialize_message(response)
         measures["deserialise (rclpy)"] = lambda: deserialize_message(data, response_type)
@@ -340,6 +368,7 @@ def ros_table(model, model_path, args):
     print(f"{'measure':<38} | {'p50 ms':>7} | {'p99 ms':>7} | {'max ms':>7} | "
           f"{'p50 / floor':>11}")
     print("-" * 82)
+    guard_rows = {name: rows.pop(name) for name in list(rows) if name.startswith("guard ")}
     table = list(rows.items()) + [("floor: serialise + deserialise", floor)]
     for name, values in table:
         p50, p99, top = _stats(values)
@@ -351,9 +380,33 @@ def ros_table(model, model_path, args):
     print(f"targets (issue 11): handle_plan <= 3 ms for ~400 poses: {handle:.2f} ms; round trip "
           f"p50 <= 1.5 x floor: {round_trip / floor_p50:.2f} x (a server answering a prebuilt "
           f"Path: {baseline / floor_p50:.2f} x)")
+    guard_handle_table(guard_rows)
     print(f"trajectory server executor: {args.server_executor}; client waits with "
           f"{args.client_wait}; server exit code after SIGINT: {server_rc}")
     return server_rc
+
+
+def _guard_row(mode, n_contacts):
+    return ("guard handle_plan, fixed 0.5" if mode == "fixed"
+            else f"guard handle_plan, guarded, {n_contacts} contacts")
+
+
+def guard_handle_table(rows):
+    """Print guarded ``handle_plan`` against fixed ``handle_plan`` (measured in one run)."""
+    fixed = _stats(rows[_guard_row("fixed", 0)])[0]
+    print("handle_plan (fast factory) with the lambda-path model: fixed at 0.5 against "
+          "guarded, every request new (issue 17, section 3: guarded within 3x of fixed)")
+    print(f"{'measure':<38} | {'p50 ms':>7} | {'p99 ms':>7} | {'max ms':>7} | "
+          f"{'p50 / fixed':>11}")
+    print("-" * 82)
+    worst = 0.0
+    for name, values in rows.items():
+        p50, p99, top = _stats(values)
+        worst = max(worst, p50 / fixed)
+        print(f"{name[len('guard '):]:<38} | {p50:7.2f} | {p99:7.2f} | {top:7.2f} | "
+              f"{p50 / fixed:11.2f}")
+    print(f"target (issue 17): guarded handle_plan p50 <= 3 x fixed: worst {worst:.2f} x")
+    print()
 
 
 def build_parser():
