@@ -14,12 +14,15 @@ Conventions
 -----------
 - Times are float seconds; a ``builtin_interfaces/Time`` is ``sec + nanosec * 1e-9``.
 - Quaternions are ``(x, y, z, w)``.
-- ``rollout_contacts`` (geometry_msgs/PoseArray): one pose per contact. ``position`` is the
+- ``rollout_contacts`` (nav_msgs/Path): one stamped pose per contact. ``position`` is the
   contact point on the robot side; the pose's x axis is the contact normal (from the robot
   into the obstacle, so rviz draws it as an arrow along the normal); the roll about that axis
   carries the penetration depth, ``roll = depth / CONTACT_DEPTH_PER_RADIAN`` (0.02 m per
-  radian; depths up to ``MAX_CONTACT_DEPTH`` = 0.1256 m are carried). The waypoint index of
-  a contact is not carried: the receiver takes the rollout sample nearest to the point.
+  radian; depths up to ``MAX_CONTACT_DEPTH`` = 0.1256 m are carried). A pose's stamp is the
+  Path header's stamp plus the contact's time from the rollout's first pose, which names the
+  rollout sample the tip was at (the contact point, on the open hand, can be 10 cm from it); a
+  zero stamp means the time is unknown, and the receiver then takes the rollout sample nearest
+  to the point. A ``geometry_msgs/PoseArray`` in the same encoding is read too (no times).
 """
 from __future__ import annotations
 
@@ -36,7 +39,7 @@ __all__ = [
     "path_to_arrays", "arrays_to_path", "pose_stamped", "pose_stamped_to_arrays",
     "yaw_to_quaternion", "quaternion_to_yaw", "quaternion_from_x_axis",
     "image_to_array", "array_to_image", "camera_info_to_intrinsics", "camera_model_to_info",
-    "camera_model_from_info", "contacts_to_pose_array", "pose_array_to_contacts",
+    "camera_model_from_info", "contacts_to_path", "contacts_from_message",
     "joint_state", "IMAGE_ENCODINGS",
 ]
 
@@ -517,30 +520,62 @@ def camera_model_to_info(factory, camera, *, frame_id, stamp):
 
 # --------------------------------------------------------------------------- contacts
 
-def contacts_to_pose_array(factory, contacts, *, frame_id, stamp):
-    """Contacts -> ``geometry_msgs/PoseArray`` (see the module docstring for the encoding).
+def contacts_to_path(factory, contacts, *, frame_id, stamp, times=None):
+    """Contacts -> ``nav_msgs/Path`` (see the module docstring for the encoding).
 
-    ``contacts`` holds objects or dicts with ``point`` (3,), ``normal`` (3,) and ``depth``
-    (m, >= 0; clipped to :data:`MAX_CONTACT_DEPTH`).
+    Parameters
+    ----------
+    contacts : iterable of objects or dicts
+        Each with ``point`` (3,), ``normal`` (3,), ``depth`` (m, >= 0; clipped to
+        :data:`MAX_CONTACT_DEPTH`) and ``index`` (the rollout sample) or ``time``.
+    frame_id : str
+    stamp : float
+        The header stamp (the ``execute`` stamp the rollout answers), s.
+    times : array-like of shape (n_samples,), optional
+        The rollout's sample times, s; a contact's time is ``times[index] - times[0]``. A
+        contact's own ``time`` (s from the rollout's first pose) comes first; with neither,
+        the pose stamp is zero (unknown).
     """
-    poses = []
+    times = None if times is None else np.asarray(times, dtype=float).reshape(-1)
+    offsets, positions, quaternions = [], [], []
     for c in contacts:
-        get = c.get if isinstance(c, dict) else lambda k, c=c: getattr(c, k)
+        get = c.get if isinstance(c, dict) else lambda k, d=None, c=c: getattr(c, k, d)
         depth = max(0.0, float(get("depth")))
         roll = min(depth / CONTACT_DEPTH_PER_RADIAN, _MAX_CONTACT_ROLL)
-        poses.append(_pose(factory, get("point"), quaternion_from_x_axis(get("normal"), roll)))
-    return factory.make("geometry_msgs/msg/PoseArray",
-                        header=make_header(factory, stamp, frame_id), poses=poses)
+        time, index = get("time", None), get("index", None)
+        if time is None and times is not None and index is not None \
+                and 0 <= int(index) < len(times):
+            time = times[int(index)] - times[0]
+        offsets.append(np.nan if time is None else max(0.0, float(time)))
+        positions.append(np.asarray(get("point"), dtype=float).tolist())
+        quaternions.append(quaternion_from_x_axis(get("normal"), roll).tolist())
+    offsets = np.asarray(offsets, dtype=float)
+    pose_stamps = np.where(np.isnan(offsets), 0.0, float(stamp) + np.nan_to_num(offsets))
+    secs, nanosecs = seconds_to_sec_nanosec(pose_stamps)
+    header_sec, header_nanosec = seconds_to_sec_nanosec([stamp])
+    return factory.build_path(str(frame_id), (header_sec[0], header_nanosec[0]), secs,
+                              nanosecs, positions, quaternions)
 
 
-def pose_array_to_contacts(msg):
-    """``geometry_msgs/PoseArray`` -> list of dicts ``point``, ``normal``, ``depth``.
+def contacts_from_message(msg):
+    """``nav_msgs/Path`` (or ``geometry_msgs/PoseArray``) -> list of contact dicts.
 
-    The inverse of :func:`contacts_to_pose_array`; ``index`` is not carried by the message
-    (the collector takes the nearest sample of the rollout).
+    The inverse of :func:`contacts_to_path`: each dict has ``point`` (3,), ``normal`` (3,),
+    unit), ``depth`` (m) and ``time`` (s from the rollout's first pose; None when the pose
+    stamp is zero, or the message is a PoseArray).
     """
+    header = header_to_seconds(msg.header)
     out = []
-    for pose in msg.poses:
+    for item in msg.poses:
+        pose = getattr(item, "pose", item)          # PoseStamped (Path) or Pose (PoseArray)
+        stamp = getattr(item, "header", None)
+        time = None
+        if stamp is not None and (stamp.stamp.sec or stamp.stamp.nanosec):
+            time = header_to_seconds(stamp) - header
+            if not math.isfinite(time) or time < -1e-6:
+                raise ValueError(f"contact stamps must not be before the header stamp "
+                                 f"{header:.9f} s, got {header + time:.9f} s.")
+            time = max(0.0, time)
         p, q = pose.position, pose.orientation
         quat = np.array([q.x, q.y, q.z, q.w], dtype=float)
         if not np.all(np.isfinite(quat)) or np.linalg.norm(quat) == 0:
@@ -556,7 +591,7 @@ def pose_array_to_contacts(msg):
             roll += 2.0 * math.pi
         roll = max(roll, 0.0)
         out.append({"point": np.array([p.x, p.y, p.z], dtype=float), "normal": normal,
-                    "depth": roll * CONTACT_DEPTH_PER_RADIAN})
+                    "depth": roll * CONTACT_DEPTH_PER_RADIAN, "time": time})
     return out
 
 

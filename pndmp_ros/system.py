@@ -242,7 +242,7 @@ class UserClient:
 
     def __init__(self, namespace, name="pndmp_user"):
         import rclpy
-        from geometry_msgs.msg import PoseArray, PoseStamped
+        from geometry_msgs.msg import PoseStamped
         from nav_msgs.msg import Path as PathMsg
         from rclpy.executors import SingleThreadedExecutor
         from std_msgs.msg import Bool, Empty
@@ -264,7 +264,7 @@ class UserClient:
                          "mark_negative": [], "bottle_pose": [], "demonstrations_markers": [],
                          "joint_states": []}
         for topic, msg_type in (("rollouts", PathMsg), ("rollout_collided", Bool),
-                                ("rollout_contacts", PoseArray), ("mark_negative", Empty),
+                                ("rollout_contacts", PathMsg), ("mark_negative", Empty),
                                 ("bottle_pose", PoseStamped),
                                 ("demonstrations_markers", MarkerArray),
                                 ("joint_states", JointState)):
@@ -383,7 +383,7 @@ class UserClient:
             contacts_msg = self.received["rollout_contacts"][before["rollout_contacts"]]
             path = cv.path_to_arrays(self.received["rollouts"][before["rollouts"]])
         contacts = [(c["point"], c["normal"], c["depth"])
-                    for c in cv.pose_array_to_contacts(contacts_msg)]
+                    for c in cv.contacts_from_message(contacts_msg)]
         return Rollout(bool(collided), path, contacts)
 
     def stored_labels(self):

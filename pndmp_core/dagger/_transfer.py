@@ -5,10 +5,18 @@ The DAgger loop keeps a failure's contacts as constraints on *its* task's lambda
 service answers other requests (another start, another goal) with the same model, so each
 stored contact is carried over to the request's own lambda = 0 plan ``p0``: the sample of
 ``p0`` nearest to where the tip was when the robot touched the obstacle stands for it, and the
-need grows or shrinks with how much deeper or shallower that sample sits along the contact's
-normal. A contact farther than ``radius`` from ``p0`` does not constrain the request (another
-task, elsewhere: its plan stays the lambda = 0 plan), and neither does one the request
-already clears by the margin.
+need grows or shrinks with how much deeper or shallower that sample sits towards the
+obstacle. A contact farther than ``radius`` from ``p0`` does not constrain the request
+(another task, elsewhere: its plan stays the lambda = 0 plan), and neither does one the
+request already clears by the margin.
+
+The away directions are the loop's (docs/method.md, 7.4): across the path, one per failure
+region. Contacts within ``window`` samples of each other form a region; its direction is the
+sum of the across-path parts of its contacts' normals (the component along ``p0``'s tangent
+removed), each weighted by its deficit, over the contacts that say the side (across part at
+least ``side_across`` long), or over all of them when none does. A raw normal along the
+motion (a hand sliding past an edge) would ask the plan to move along the path, which only a
+retimed, far larger deformation does.
 """
 from __future__ import annotations
 
@@ -70,7 +78,8 @@ class StoredContacts:
                              f"{exc!r}") from None
 
 
-def constraints_for_plan(p0, contacts, *, radius, need_factor=1.2):
+def constraints_for_plan(p0, contacts, *, radius, need_factor=1.2, side_across=0.5,
+                         window=30):
     """The :class:`Constraints` that ``contacts`` put on the lambda = 0 plan ``p0``.
 
     Parameters
@@ -82,13 +91,20 @@ def constraints_for_plan(p0, contacts, *, radius, need_factor=1.2):
         Contacts whose tip position is farther than this from ``p0`` are ignored, m.
     need_factor : float, default=1.2
         The need is this times the deficit (depth + margin, corrected by how much deeper the
-        nearest sample of ``p0`` sits along the normal than the rollout's tip did), as the
+        nearest sample of ``p0`` sits towards the obstacle than the rollout's tip did), as the
         DAgger loop scales its own (:class:`TargetLoopSettings.need_factor`).
+    side_across : float, default=0.5
+        A contact says the side when its unit normal's part across the path is at least this
+        long (:class:`TargetLoopSettings.side_across`).
+    window : int, default=30
+        Samples: contacts closer than this along ``p0`` belong to one region
+        (:class:`TargetLoopSettings.window`).
 
     Returns
     -------
     Constraints
-        Empty when no contact is near or every near one is already cleared.
+        Empty when no contact is near or every near one is already cleared; the away
+        directions are unit vectors across the path, one per region.
     """
     p0 = np.asarray(p0, float)
     constraints = Constraints(p0.shape[1])
@@ -97,10 +113,40 @@ def constraints_for_plan(p0, contacts, *, radius, need_factor=1.2):
     d = np.linalg.norm(p0[None, :, :] - contacts.tips[:, None, :], axis=2)   # (m, n)
     index = np.argmin(d, axis=1)
     near = d[np.arange(len(index)), index] <= radius
-    # how much deeper (along the normal, into the obstacle) p0's sample is than the tip was
-    deeper = np.sum((p0[index] - contacts.tips) * contacts.normals, axis=1)
-    deficit = contacts.depths + contacts.margin + deeper
-    keep = near & (deficit > 0)
+    if not np.any(near):
+        return constraints
+    index, normals = index[near], contacts.normals[near]
+    tips, depths = contacts.tips[near], contacts.depths[near]
+    toward = _region_directions(p0, index, normals, depths + contacts.margin, side_across,
+                                window)
+    # how much deeper (towards the obstacle) p0's sample is than the tip was
+    deeper = np.sum((p0[index] - tips) * toward, axis=1)
+    deficit = depths + contacts.margin + deeper
+    keep = deficit > 0
     if np.any(keep):
-        constraints.add(p0, index[keep], -contacts.normals[keep], need_factor * deficit[keep])
+        constraints.add(p0, index[keep], -toward[keep], need_factor * deficit[keep])
     return constraints
+
+
+def _region_directions(p0, index, normals, weights, side_across, window):
+    """Return each contact's region direction (m, D): unit, across the path, into the obstacle."""
+    n = len(p0)
+    tangent = p0[np.minimum(index + 1, n - 1)] - p0[np.maximum(index - 1, 0)]
+    length = np.linalg.norm(tangent, axis=1, keepdims=True)
+    tangent = np.divide(tangent, length, out=np.zeros_like(tangent), where=length > 0)
+    across = normals - np.sum(normals * tangent, axis=1, keepdims=True) * tangent
+    sided = np.linalg.norm(across, axis=1) >= side_across
+    order = np.argsort(index, kind="stable")
+    region = np.empty(len(index), int)
+    region[order] = np.r_[0, np.cumsum(np.diff(index[order]) > window)]
+    out = np.empty_like(normals)
+    for r in np.unique(region):
+        members = region == r
+        use = members & sided if np.any(members & sided) else members
+        direction = np.sum(weights[use, None] * across[use], axis=0)
+        norm = np.linalg.norm(direction)
+        if norm <= 1e-12:              # no across part at all: the normals as they are
+            direction, norm = np.sum(weights[members, None] * normals[members], axis=0), 1.0
+            norm = max(np.linalg.norm(direction), 1e-300)
+        out[members] = direction / norm
+    return out

@@ -287,7 +287,7 @@ class DemoCollectorCore:
             rollout_id = self.store.add(
                 positions, times, frame_id=self.frame_id, source="rollout", stamp=path.stamp,
                 label="negative" if marked else None,
-                contacts=contacts_with_index(contacts, positions),
+                contacts=contacts_with_index(contacts, positions, times),
                 plan=plan_points, plan_times=plan_times)
         self._store_frames.add(self.frame_id)
         self.publish_markers()
@@ -309,7 +309,8 @@ class DemoCollectorCore:
                 self._pending_contacts.put(stamp, contacts)
                 return Reply(True, "contacts kept for their rollout")
             if contacts:
-                self.store.set_contacts(row.id, contacts_with_index(contacts, row.points))
+                indexed = contacts_with_index(contacts, row.points, row.times)
+                self.store.set_contacts(row.id, indexed)
         if contacts:
             self.publish_markers()
         return Reply(True, f"{len(contacts)} contacts attached to rollout {row.id}", row.id)
@@ -600,9 +601,9 @@ class DemoCollectorCore:
         return self.add_rollout(path)
 
     def on_rollout_contacts(self, msg):
-        """geometry_msgs/PoseArray on ``rollout_contacts``."""
+        """nav_msgs/Path of contacts on ``rollout_contacts`` (a PoseArray is read too)."""
         try:
-            contacts = cv.pose_array_to_contacts(msg)
+            contacts = cv.contacts_from_message(msg)
             for c in contacts:
                 if not (np.all(np.isfinite(c["point"])) and np.isfinite(c["depth"])):
                     raise ValueError("contact points must be finite, got NaN or inf.")

@@ -62,27 +62,40 @@ def nearest_index(path, point):
     return int(np.argmin(d))
 
 
-def contacts_with_index(contacts, positions):
-    """Contacts as dicts with a valid waypoint index (the nearest sample when unknown).
+def contacts_with_index(contacts, positions, times=None):
+    """Contacts as dicts with a valid waypoint index of the rollout they belong to.
+
+    The index is the contact's own when valid, else the sample of ``times`` nearest to the
+    contact's ``time`` (s from the rollout's first pose, as ``rollout_contacts`` carries
+    it), else the sample of ``positions`` nearest to its point (the contact point is on the
+    robot's surface, up to the hand's size from the tip: a last resort).
 
     Parameters
     ----------
     contacts : iterable of Contact or dict with ``point``, ``normal``, ``depth`` and
-        optionally ``index``
+        optionally ``index`` or ``time``
     positions : array-like of shape (n, n_dims)
         The rollout the contacts belong to.
+    times : array-like of shape (n,), optional
+        The rollout's sample times (s from its first pose).
 
     Returns
     -------
     list of dict
         ``{"index", "point", "normal", "depth"}`` with plain-Python values.
     """
+    times = None if times is None else np.asarray(times, float).reshape(-1)
     out = []
     for c in contacts or ():
-        get = c.get if isinstance(c, dict) else lambda k, c=c: getattr(c, k)
-        index = int(get("index")) if (not isinstance(c, dict) or "index" in c) else -1
+        get = c.get if isinstance(c, dict) else lambda k, d=None, c=c: getattr(c, k, d)
+        index = get("index", None)
+        index = -1 if index is None else int(index)
+        time = get("time", None)
         if not 0 <= index < len(positions):
-            index = nearest_index(positions, get("point"))
+            if time is not None and times is not None and len(times) == len(positions):
+                index = int(np.argmin(np.abs(times - times[0] - float(time))))
+            else:
+                index = nearest_index(positions, get("point"))
         out.append({"index": index, "point": np.asarray(get("point"), float).tolist(),
                     "normal": np.asarray(get("normal"), float).tolist(),
                     "depth": float(get("depth"))})

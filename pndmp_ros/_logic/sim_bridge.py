@@ -1,7 +1,7 @@
 """The simulation bridge's behaviour: play ``execute`` paths, report rollouts, render.
 
 Wraps a :class:`pndmp_sim_bridge.SimBridgeCore`. For every accepted ``execute`` path it
-publishes, in this order, ``rollout_contacts`` (PoseArray, empty when there was no contact),
+publishes, in this order, ``rollout_contacts`` (a Path of contacts, empty when none),
 ``rollout_collided`` (Bool), ``rollouts`` (the executed path) and, on a collision when
 ``auto_mark_collisions`` is set, ``mark_negative``. All three rollout messages carry the
 ``execute`` message's header stamp, which is how the collector matches them (and the plan).
@@ -140,8 +140,8 @@ class SimBridgeNodeCore:
         stamp = cv.header_to_seconds(msg.header)
         base = float(path.stamps[0]) if len(path.stamps) else stamp
         f = self.factory
-        self.publish("rollout_contacts", cv.contacts_to_pose_array(
-            f, outcome.contacts, frame_id=self.frame_id, stamp=stamp))
+        self.publish("rollout_contacts", cv.contacts_to_path(
+            f, outcome.contacts, frame_id=self.frame_id, stamp=stamp, times=outcome.times))
         self.publish("rollout_collided", f.make("std_msgs/msg/Bool", data=not outcome.success))
         times = np.asarray(outcome.times, float)
         rel = times - times[0] if len(times) else times
@@ -262,8 +262,10 @@ class SimBridgeNodeCore:
     def _report(self, outcome, stamp):
         """Publish a joint trajectory's contacts, collided flag and (auto) mark_negative."""
         f = self.factory
-        self.publish("rollout_contacts", cv.contacts_to_pose_array(
-            f, outcome.contacts, frame_id=self.frame_id, stamp=stamp))
+        # the contacts' times are the trajectory's (time_from_start), which is the clock of
+        # the executor's recording from joint_states to within a tick
+        self.publish("rollout_contacts", cv.contacts_to_path(
+            f, outcome.contacts, frame_id=self.frame_id, stamp=stamp, times=outcome.times))
         self.publish("rollout_collided", f.make("std_msgs/msg/Bool", data=not outcome.success))
         self.n_rollouts += 1
         if outcome.success:

@@ -317,7 +317,9 @@ class TrajectoryServerCore:
         p0 = np.asarray(search.generate(start, goal, duration=duration, n_points=n_points,
                                         negative_weight=0.0).position, float)
         constraints = constraints_for_plan(p0, self.contacts, radius=self.constraint_radius,
-                                           need_factor=self.settings.need_factor)
+                                           need_factor=self.settings.need_factor,
+                                           side_across=self.settings.side_across,
+                                           window=self.settings.window)
         if len(constraints) == 0:
             return 0.0, " (guarded: no stored contact near this plan)", None
         step = guard_line_search(search, start, goal, constraints, self.settings, p0=p0,

@@ -226,19 +226,63 @@ def test_contacts_round_trip(direction, depth):
     factory = cv.MessageFactory.from_typestore(ts, aliases)
     normal = np.asarray(direction) / np.linalg.norm(direction)
     contacts = [{"point": [0.4, 0.1, 0.2], "normal": normal, "depth": depth}]
-    msg = cv.contacts_to_pose_array(factory, contacts, frame_id="world", stamp=2.0)
-    (back,) = cv.pose_array_to_contacts(cdr_round_trip(ts, msg))
+    msg = cv.contacts_to_path(factory, contacts, frame_id="world", stamp=2.0)
+    (back,) = cv.contacts_from_message(cdr_round_trip(ts, msg))
     np.testing.assert_allclose(back["point"], [0.4, 0.1, 0.2])
     np.testing.assert_allclose(back["normal"], normal, atol=1e-9)
     assert back["depth"] == pytest.approx(depth, abs=1e-9)
+    assert back["time"] is None                  # no index, no time: a zero pose stamp
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.floats(1e-3, 2e9), st.lists(st.integers(0, 199), min_size=1, max_size=5),
+       st.floats(0.001, 0.1))
+def test_contact_times_round_trip_as_pose_stamps(stamp, indices, dt):
+    """A contact's time from the rollout's first pose travels as the pose stamp minus the
+    header's, to the nanosecond (what names the rollout sample at the receiver). A header
+    stamp of zero is unset in ROS: with it, a contact at time 0 is read as unknown."""
+    from ros_helpers import make_typestore
+
+    ts, aliases = make_typestore()
+    factory = cv.MessageFactory.from_typestore(ts, aliases)
+    times = 7.0 + dt * np.arange(200)
+    contacts = [{"index": i, "point": [0.1 * i, 0, 0], "normal": [0, 1, 0], "depth": 0.01}
+                for i in indices]
+    msg = cv.contacts_to_path(factory, contacts, frame_id="world", stamp=stamp, times=times)
+    back = cv.contacts_from_message(cdr_round_trip(ts, msg))
+    tol = 2e-9 + 4 * np.spacing(stamp + times[-1])     # float seconds at this stamp
+    for c, i in zip(back, indices):
+        assert c["time"] == pytest.approx(times[i] - times[0], abs=tol)
+        assert int(np.argmin(np.abs(times - times[0] - c["time"]))) == i
+
+
+def test_contacts_are_read_from_a_pose_array_too(factory):
+    contacts = [{"point": [0.4, 0.1, 0.2], "normal": [0, 0, -1.0], "depth": 0.02, "index": 3}]
+    path = cv.contacts_to_path(factory, contacts, frame_id="world", stamp=2.0,
+                               times=np.arange(10) * 0.1)
+    array = factory.make("geometry_msgs/msg/PoseArray", header=path.header,
+                         poses=[p.pose for p in path.poses])
+    (from_path,), (from_array,) = cv.contacts_from_message(path), cv.contacts_from_message(array)
+    assert from_path["time"] == pytest.approx(0.3) and from_array["time"] is None
+    for key in ("point", "normal", "depth"):
+        np.testing.assert_allclose(from_array[key], from_path[key])
+
+
+def test_a_contact_stamped_before_its_header_is_refused(factory):
+    msg = cv.contacts_to_path(factory, [{"point": [0, 0, 0], "normal": [1, 0, 0],
+                                         "depth": 0.0, "time": 0.5}], frame_id="world",
+                              stamp=2.0)
+    msg.header.stamp.sec = 3
+    with pytest.raises(ValueError, match="before the header stamp"):
+        cv.contacts_from_message(msg)
 
 
 def test_contacts_empty_array_and_depth_clip(factory):
-    msg = cv.contacts_to_pose_array(factory, [], frame_id="world", stamp=2.0)
-    assert cv.pose_array_to_contacts(msg) == []
-    msg = cv.contacts_to_pose_array(factory, [{"point": [0, 0, 0], "normal": [0, 0, -1],
-                                               "depth": 1.0}], frame_id="world", stamp=2.0)
-    (c,) = cv.pose_array_to_contacts(msg)
+    msg = cv.contacts_to_path(factory, [], frame_id="world", stamp=2.0)
+    assert cv.contacts_from_message(msg) == []
+    msg = cv.contacts_to_path(factory, [{"point": [0, 0, 0], "normal": [0, 0, -1],
+                                         "depth": 1.0}], frame_id="world", stamp=2.0)
+    (c,) = cv.contacts_from_message(msg)
     assert c["depth"] == pytest.approx(cv.MAX_CONTACT_DEPTH, rel=1e-9)
     assert cv.MAX_CONTACT_DEPTH > 0.125
 

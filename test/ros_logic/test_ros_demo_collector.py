@@ -222,8 +222,8 @@ def _rollout(factory, collector, *, stamp, cut=None, contacts=(), plan=True):
     if plan:
         collector.on_execute(path_msg(factory, t, p, stamp=stamp))
     n = len(t) if cut is None else cut
-    collector.on_rollout_contacts(cv.contacts_to_pose_array(factory, contacts,
-                                                            frame_id="world", stamp=stamp))
+    collector.on_rollout_contacts(cv.contacts_to_path(factory, contacts,
+                                                      frame_id="world", stamp=stamp))
     return collector.on_rollout(path_msg(factory, t[:n], p[:n], stamp=stamp)), t, p
 
 
@@ -281,11 +281,38 @@ def test_contacts_arriving_after_their_rollout_are_attached(collector, factory, 
     t, p = demo(0)
     collector.on_rollout(path_msg(factory, t, p, stamp=300.0))
     contact = {"point": p[50], "normal": [1.0, 0.0, 0.0], "depth": 0.01}
-    collector.on_rollout_contacts(cv.contacts_to_pose_array(factory, [contact],
-                                                            frame_id="world", stamp=300.0))
+    collector.on_rollout_contacts(cv.contacts_to_path(factory, [contact],
+                                                      frame_id="world", stamp=300.0))
     (row,) = store.list(source="rollout")
     assert len(row.contacts) == 1 and row.contacts[0]["index"] == 50
     assert row.contacts[0]["depth"] == pytest.approx(0.01)
+
+
+@pytest.mark.parametrize("contacts_first", [True, False])
+def test_a_contacts_time_names_its_rollout_sample_not_the_nearest_point(
+        collector, factory, store, contacts_first):
+    """The contact point is on the hand, up to 10 cm from the tip: a sample far from it in
+    time can be the nearest in space. The pose stamp says when it happened."""
+    t, p = demo(0)
+    # touched at sample 20, at the point where the tip will be at sample 70
+    contact = {"point": p[70], "normal": [1.0, 0.0, 0.0], "depth": 0.01,
+               "time": float(t[20] - t[0])}
+    msg = cv.contacts_to_path(factory, [contact], frame_id="world", stamp=300.0)
+    rollout = path_msg(factory, t, p, stamp=300.0)
+    if contacts_first:
+        collector.on_rollout_contacts(msg)
+        collector.on_rollout(rollout)
+    else:
+        collector.on_rollout(rollout)
+        collector.on_rollout_contacts(msg)
+    (row,) = store.list(source="rollout")
+    assert [c["index"] for c in row.contacts] == [20]
+    # without the time (a PoseArray of the same contacts, or a zero stamp): the nearest point
+    no_time = cv.contacts_to_path(factory, [dict(contact, time=None)], frame_id="world",
+                                  stamp=301.0)
+    collector.on_rollout_contacts(no_time)
+    collector.on_rollout(path_msg(factory, t, p, stamp=301.0))
+    assert [c["index"] for c in store.list(source="rollout")[-1].contacts] == [70]
 
 
 def test_mark_before_its_rollout_marks_the_next_one(collector, factory, store):
@@ -321,8 +348,8 @@ def test_bad_rollouts_and_contacts_are_refused(collector, factory, store):
     name, msg, expected = _bad_paths(factory)[2]
     reply = collector.on_rollout(msg)
     assert not reply.ok and expected in reply.message
-    bad = cv.contacts_to_pose_array(factory, [{"point": [np.nan, 0, 0], "normal": [1, 0, 0],
-                                               "depth": 0.0}], frame_id="world", stamp=1.0)
+    bad = cv.contacts_to_path(factory, [{"point": [np.nan, 0, 0], "normal": [1, 0, 0],
+                                         "depth": 0.0}], frame_id="world", stamp=1.0)
     assert not collector.on_rollout_contacts(bad).ok
     assert store.counts()["total"] == 0
 

@@ -20,24 +20,28 @@ declared before measuring.
 
 The collector builds the target loop's negatives (``negative_mode="target"``, method 7.6): one
 negative per task, the lambda = 0 plan displaced by every failure region's integral target, as
-a force-domain bump. The trajectory server plans at its fixed ``negative_weight`` (the node
-wiring has no line search on lambda), so the shape is checked here, after the fact: the final
-plan's RMSE to the first plan (the lambda = 0 plan) outside the failure windows (contacts +-
-``WINDOW`` samples) must be at most ``SHAPE_FRACTION`` of the demonstrations' spread (RMSE
-about their mean), the bound of the DAgger guard (section 3).
+a force-domain bump, and publishes the stored contacts on ``constraints``. The trajectory
+server plans as the node does by default, guarded (``plan_mode="guarded"``: the DAgger loop's
+line search on lambda per request against those contacts, issue 17). The shape of the
+server's own plans is checked: the final plan's RMSE to the first plan (the lambda = 0 plan)
+outside the failure windows (contacts +- ``WINDOW`` samples) must be at most
+``SHAPE_FRACTION`` of the demonstrations' spread (RMSE about their mean), the bound of the
+DAgger guard (section 3). The contacts travel with their times (``rollout_contacts``' pose
+stamps), which name the rollout samples the tip was at.
 
 The test asserts the wiring in every cycle of every run, that every first plan collides, and
 that every case clears within ``MAX_CYCLES`` with the shape bound except the cases listed in
 ``MEASURED_FAILURES`` (what this code measured; docs/decisions/dagger.md), which are asserted
 to be exactly the failing ones, so that a regression and a fix both show.
 """
+import re
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
 from ros_helpers import Bus, make_typestore, path_msg, plan_request
 
-from pndmp_core.dagger import demos_spread
+from pndmp_core.dagger import TargetLoopSettings, demos_spread
 from pndmp_perception import BottleDetector
 from pndmp_ros.store import DemoStore
 from pndmp_ros import conversions as cv
@@ -61,12 +65,14 @@ SEEDS = (0, 1, 2)
 MAX_CYCLES = 6     # plan -> execute -> mark -> retrain rounds allowed to clear the pillar
 WINDOW = 30        # samples: the failure windows excluded from the shape bound
 SHAPE_FRACTION = 0.5
+GUARD = TargetLoopSettings()     # the collector's and the server's default settings
 MODEL = collector_model_params()
 """The collector node's fresh fit with its default parameters: what the node runs (the target
 mode adds the loop's own model settings, ``DemoCollectorCore.fit_params``)."""
 MEASURED_FAILURES = {
-    (2, 0.015): "cleared at cycle 2, but the final plan's shape is 0.56 of the spread (bound "
-                "0.5): the server here plans at its fixed negative_weight 0.5, no guard",
+    (2, 0.015): "cleared at cycle 2, the guard's own bound met (its window is the 60-sample "
+                "ramp), but the final plan's shape with this test's 30-sample windows is 0.55 "
+                "of the spread",
 }
 """(seed, depth) -> why: the cases this code does not clear within MAX_CYCLES with the shape
 bound (measured with the collector's default model, issue 17)."""
@@ -89,7 +95,7 @@ def _wire(data_dir, cap):
     factory = cv.MessageFactory.from_typestore(typestore, aliases)
     bus = Bus(typestore)
     store = DemoStore.open_dir(data_dir)
-    server = TrajectoryServerCore(factory, negative_weight=0.5)
+    server = TrajectoryServerCore(factory, negative_weight=0.5, plan_mode="guarded")
     collector = DemoCollectorCore(store, model_path=data_dir / "model.json", factory=factory,
                                   publish=bus.publisher("demo_collector"),
                                   model_params=MODEL)
@@ -289,18 +295,32 @@ def test_demonstrations_label_retrain_then_dagger_until_collision_free(tmp_path,
                 spread = demos_spread(pillar_arcs(start, goal, seed), len(plans[0].positions))
                 shape = _shape_to_first(plans, indices, spread)
                 outcomes[(seed, depth)] = (len(collided), not collided[-1], round(shape, 2))
+                # the server's own word on its last plan: guarded, its shape (the guard's
+                # measure: RMSE to the lambda = 0 plan outside the ramp around the contacts)
+                # within the guard's bound, not widened
+                note = world["server"].plan(start, goal).message
+                found = re.search(r"guarded: \d+ contacts near, min slack -?[\d.]+ mm, shape "
+                                  r"([\d.]+) mm of bound [\d.]+ mm, ([a-z]+)\)", note)
+                assert found and found.group(2) != "bound", note
+                model = world["server"].model
+                n0 = len(model.generate(start, goal, negative_weight=0.0, settle=False).t)
+                bound = GUARD.shape_bound_fraction * demos_spread(model.positive_paths_, n0)
+                assert float(found.group(1)) <= 1000 * bound + 0.05, (note, bound)
                 if collided[-1] or shape > SHAPE_FRACTION:
                     failed[(seed, depth)] = outcomes[(seed, depth)]
                     continue
                 # ... acting through lambda: the last model at negative_weight 0 (its lambda = 0
                 # fit sees the positives only) plans the first, colliding path again (the
                 # playback is deterministic: that plan collided in cycle 1)
-                world["server"].set_negative_weight(0.0)
+                server = world["server"]
+                server.plan_mode = "fixed"
+                server.set_negative_weight(0.0)
                 try:
                     plain = cv.path_to_arrays(
                         bus.call("plan", plan_request(f, start, goal)).plan)
                 finally:
-                    world["server"].set_negative_weight(0.5)
+                    server.plan_mode = "guarded"
+                    server.set_negative_weight(0.5)
                 np.testing.assert_allclose(plain.positions, plans[0].positions, atol=1e-9)
             finally:
                 _close(world)

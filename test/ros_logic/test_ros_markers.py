@@ -91,8 +91,8 @@ def test_negative_rollout_shows_its_contacts_and_displaced_part(collector, facto
     t, p = demo(0)
     contact = {"point": p[50] + [0.0, 0.0, -0.01], "normal": [0.0, 0.0, -1.0], "depth": 0.02}
     collector.on_execute(path_msg(factory, t, p, stamp=200.0))
-    collector.on_rollout_contacts(cv.contacts_to_pose_array(factory, [contact],
-                                                            frame_id="world", stamp=200.0))
+    collector.on_rollout_contacts(cv.contacts_to_path(factory, [contact],
+                                                      frame_id="world", stamp=200.0))
     assert collector.on_rollout(path_msg(factory, t, p, stamp=200.0)).ok
     before = _arrays(published, typestore)[-1]
     (row,) = store.list(source="rollout")

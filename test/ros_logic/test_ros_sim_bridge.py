@@ -49,9 +49,11 @@ def test_collided_rollout_is_auto_marked(bridge, factory, published, scene):
     assert not outcome.success
     names = [name for name, _ in published]
     assert names == ["rollout_contacts", "rollout_collided", "rollouts", "mark_negative"]
-    decoded = cv.pose_array_to_contacts(published[0][1])
+    decoded = cv.contacts_from_message(published[0][1])
     assert len(decoded) == len(outcome.contacts)
     for got, c in zip(decoded, outcome.contacts):
+        # the pose stamp names the waypoint: its time from the rollout's first pose
+        assert got["time"] == pytest.approx(t[c.index] - t[0], abs=1e-6)
         np.testing.assert_allclose(got["point"], c.point)
         np.testing.assert_allclose(got["normal"], c.normal, atol=1e-9)
         assert got["depth"] == pytest.approx(min(c.depth, cv.MAX_CONTACT_DEPTH), abs=1e-9)
