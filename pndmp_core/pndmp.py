@@ -61,6 +61,9 @@ _INTEGRATORS = ("foh", "euler")
 _INITS = ("phase_bins", "pnkmeans", "kmeans")
 _NEGATIVE_COVARIANCES = ("signed", "positive_scatter")
 _NEGATIVE_WEIGHTINGS = ("posterior", "density")
+# lambdas (and timings) whose conditioner and forcing a model keeps: the guard's whole default
+# grid (57 lambdas, bench/ros_plan.py) with room for the fixed lambdas of a plan service
+_CACHE_SIZE = 128
 # the orientation rollout of each position integrator: both second order, or both Euler
 _ORIENTATION_METHODS = {"foh": "splitting", "euler": "euler"}
 
@@ -471,7 +474,7 @@ class PNDMP:
             D = self.n_dims_
             cond = gmr_condition(params.weights, params.means, params.covariances,
                                  [0], list(range(1, D + 1)))
-            if len(self._conditioners) > 32:
+            if len(self._conditioners) >= _CACHE_SIZE:
                 self._conditioners.clear()
             self._conditioners[negative_weight] = cond
         return cond
@@ -502,10 +505,75 @@ class PNDMP:
             cached = (t, applied, force_cov)
             for a in cached:
                 a.flags.writeable = False
-            if len(self._forcings) > 32:
+            if len(self._forcings) >= _CACHE_SIZE:
                 self._forcings.clear()
             self._forcings[key] = cached
         return cached
+
+    def _request(self, start, goal, duration, n_points):
+        """Check a request: ``(start, goal, duration in s, n_points)`` with the defaults."""
+        if not hasattr(self, "path_"):
+            raise NotFittedError(
+                "This PNDMP instance is not fitted yet; call 'fit' before using 'generate'."
+            )
+        D = self.n_dims_
+        start = check_array(start, "start", ndim=1)
+        goal = check_array(goal, "goal", ndim=1)
+        if start.shape != (D,):
+            raise ValueError(f"start must have shape ({D},), got {start.shape}.")
+        if goal.shape != (D,):
+            raise ValueError(f"goal must have shape ({D},), got {goal.shape}.")
+        T = self.duration_ if duration is None else check_scalar(
+            duration, "duration", low=0.0, low_closed=False)
+        n = self.n_points if n_points is None else check_scalar(
+            n_points, "n_points", kind=numbers.Integral, low=2)
+        return start, goal, float(T), int(n)
+
+    def generate_positions(self, start, goal, negative_weights, duration=None, n_points=None):
+        """Generate the positions up to ``x = 1`` of the plans at several lambdas, in one batch.
+
+        For every ``lam`` of ``negative_weights`` the result is
+        ``generate(start, goal, duration, n_points, lam).position[:n_points]`` to the last
+        bit: the forcings of all lambdas (cached per lambda, see :meth:`generate`) are stacked
+        as the columns of one applied forcing, and one rollout without settling runs the same
+        recurrence on every column. Settling only appends samples after ``x = 1`` (the rollout
+        is causal), so the positions before are those of :meth:`generate` with or without it.
+        The shape guard's line search judges its candidate lambdas with this
+        (:func:`pndmp_core.dagger.guard_line_search`).
+
+        Parameters
+        ----------
+        start, goal : array-like of shape (n_dims,)
+            Start and goal positions.
+        negative_weights : array-like of float, shape (n_lambdas,)
+            lambda* of each plan, each in [0, max_negative_weight].
+        duration : float or None, default=None
+            Duration in seconds; None means ``duration_``.
+        n_points : int or None, default=None
+            Number of time steps; None means ``n_points``.
+
+        Returns
+        -------
+        positions : ndarray of shape (n_lambdas, n_points, n_dims)
+            Position units; ``positions[:, 0]`` is ``start``.
+        """
+        start, goal, T, n = self._request(start, goal, duration, n_points)
+        lams = np.atleast_1d(np.asarray(negative_weights, dtype=float))
+        if lams.ndim != 1:
+            raise ValueError(f"negative_weights must be 1-D, got shape {lams.shape}.")
+        lams = [float(check_scalar(float(lam), "negative_weight", low=0.0)) for lam in lams]
+        D = self.n_dims_
+        if not lams:
+            return np.zeros((0, n, D))
+        forcings = [self._forcing(lam, T, n) for lam in lams]
+        applied = np.concatenate([f[1] for f in forcings], axis=1)      # (n, n_lambdas D)
+        if np.any(self.scaled_dims_):
+            applied = applied * np.tile(amplitude_factors(start, goal, self.scaled_dims_),
+                                        len(lams))
+        L = len(lams)
+        result = rollout(np.tile(start, L), np.tile(goal, L), forcings[0][0], applied,
+                         self.settings_, method=self.integrator, settle=False)
+        return result.position.reshape(n, L, D).transpose(1, 0, 2)
 
     def generate(self, start, goal, duration=None, n_points=None, negative_weight=None,
                  settle=None, *, start_orientation=None, goal_orientation=None):
@@ -538,17 +606,7 @@ class PNDMP:
             model learned orientation (on the same times, settling tail included; the
             positions are the same as without), else None there.
         """
-        if not hasattr(self, "path_"):
-            raise NotFittedError(
-                "This PNDMP instance is not fitted yet; call 'fit' before using 'generate'."
-            )
-        D = self.n_dims_
-        start = check_array(start, "start", ndim=1)
-        goal = check_array(goal, "goal", ndim=1)
-        if start.shape != (D,):
-            raise ValueError(f"start must have shape ({D},), got {start.shape}.")
-        if goal.shape != (D,):
-            raise ValueError(f"goal must have shape ({D},), got {goal.shape}.")
+        start, goal, T, n = self._request(start, goal, duration, n_points)
         orientation = getattr(self, "orientation_", None)
         if orientation is None and (start_orientation is not None
                                     or goal_orientation is not None):
@@ -558,14 +616,10 @@ class PNDMP:
             start_orientation = check_quaternions(start_orientation, "start_orientation", ndim=1)
         if goal_orientation is not None:
             goal_orientation = check_quaternions(goal_orientation, "goal_orientation", ndim=1)
-        T = self.duration_ if duration is None else check_scalar(
-            duration, "duration", low=0.0, low_closed=False)
-        n = self.n_points if n_points is None else check_scalar(
-            n_points, "n_points", kind=numbers.Integral, low=2)
         lam = self.negative_weight if negative_weight is None else negative_weight
         lam = float(check_scalar(lam, "negative_weight", low=0.0))
         settings = self.settings_
-        t, applied, force_cov = self._forcing(lam, float(T), int(n))
+        t, applied, force_cov = self._forcing(lam, T, n)
         if np.any(self.scaled_dims_):
             amplitude = amplitude_factors(start, goal, self.scaled_dims_)
             applied = applied * amplitude

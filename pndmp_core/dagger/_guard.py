@@ -21,6 +21,7 @@ bound doubling only when that would be lambda = 0 with a constraint unmet
 """
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
@@ -43,6 +44,27 @@ def demos_spread(positives, n):
     paths = np.array([resample_path(demo_positions(d), n) for d in positives])
     mean = paths.mean(axis=0)
     return float(np.sqrt(np.mean(np.sum((paths - mean) ** 2, axis=-1))))
+
+
+# model -> (its positive_paths_ list, {n: spread}); a refit replaces the list (partial_fit
+# builds a new one), which the identity check below notices
+_SPREADS = weakref.WeakKeyDictionary()
+
+
+def _model_spread(model, n):
+    """Return :func:`demos_spread` of ``model.positive_paths_`` at ``n``, cached per model."""
+    paths = model.positive_paths_
+    try:
+        held = _SPREADS.get(model)
+    except TypeError:                   # not weakly referable: not cached
+        return demos_spread(paths, n)
+    if held is None or held[0] is not paths:
+        held = (paths, {})
+        _SPREADS[model] = held
+    spread = held[1].get(n)
+    if spread is None:
+        spread = held[1][n] = demos_spread(paths, n)
+    return spread
 
 
 class Constraints:
@@ -73,10 +95,21 @@ class Constraints:
         self.need = np.r_[self.need, np.asarray(need, float)]
 
     def slack(self, path):
-        """Slack (n_constraints,) of ``path``: its move along each away direction minus need."""
+        """Slack of ``path``: its move along each away direction minus the need.
+
+        Parameters
+        ----------
+        path : array-like of shape (n, n_dims) or (n_paths, n, n_dims)
+            Positions; a stack of paths is judged path by path.
+
+        Returns
+        -------
+        ndarray of shape (n_constraints,) or (n_paths, n_constraints)
+            Position units.
+        """
         path = np.asarray(path, float)
-        idx = np.minimum(self.index, len(path) - 1)
-        return np.sum((path[idx] - self.ref) * self.away, axis=1) - self.need
+        idx = np.minimum(self.index, path.shape[-2] - 1)
+        return np.sum((path[..., idx, :] - self.ref) * self.away, axis=-1) - self.need
 
 
 @dataclass
@@ -96,14 +129,21 @@ class LineSearchResult:
     limited_by: str = ""
 
 
+#: lambdas a batched line search generates at once (a cold forcing costs ~0.3 ms a lambda,
+#: a batch's rollout a few microseconds a lambda: bench/ros_plan.py)
+SEARCH_BLOCK = 8
+
+
 def lambda_line_search(generate, p0, constraints, outside, bound, grid, relax=2,
-                       exhaustive=False, growth=2.0, widening="clearance"):
+                       exhaustive=False, growth=2.0, widening="clearance", *,
+                       generate_many=None, block=SEARCH_BLOCK):
     """Choose the query lambda (see the module docstring).
 
     Parameters
     ----------
-    generate : callable
-        ``generate(lam)`` -> positions (n, D) up to x = 1.
+    generate : callable or None
+        ``generate(lam)`` -> positions (n, D) up to x = 1. Not used when ``generate_many``
+        is given.
     p0 : ndarray of shape (n, D)
         The lambda = 0 plan.
     constraints : Constraints
@@ -123,28 +163,42 @@ def lambda_line_search(generate, p0, constraints, outside, bound, grid, relax=2,
         Factor of one widening.
     widening : {"clearance", "fallback"}, default="clearance"
         When and how far the bound widens (module docstring).
+    generate_many : callable, optional
+        ``generate_many(lams)`` -> positions (len(lams), n, D) up to x = 1 of several
+        lambdas at once (:meth:`PNDMP.generate_positions`); the grid is then judged in
+        blocks of ``block`` lambdas, with the same choice and record as one by one.
+    block : int, default=SEARCH_BLOCK
+        Lambdas per call of ``generate_many``.
 
     Returns
     -------
     LineSearchResult
-        ``slacks`` and ``shapes`` are NaN for the lambdas not generated; ``n_shape_ok``
-        counts the generated ones.
+        ``slacks`` and ``shapes`` are NaN for the lambdas after the first shape-ok feasible
+        one (not generated, or generated in its block but not reported, so that the record
+        does not depend on ``block``); ``n_shape_ok`` counts the reported ones.
     """
     grid = np.asarray(grid, float)
     slacks = np.full(len(grid), np.nan)
     shapes = np.full(len(grid), np.nan)
-    for k, lam in enumerate(grid):
-        path = np.asarray(generate(float(lam)), float)
-        slacks[k], shapes[k] = -np.inf, np.inf
-        if path.shape != p0.shape:
+    if generate_many is None:
+        size = 1
+
+        def generate_many(lams):
+            return np.asarray(generate(float(lams[0])), float)[None]
+    else:
+        size = max(1, int(block))
+    for lo in range(0, len(grid), size):
+        hi = min(lo + size, len(grid))
+        slacks[lo:hi], shapes[lo:hi] = _judge(generate_many(grid[lo:hi]), p0, constraints,
+                                              outside)
+        if exhaustive:
             continue
-        d = path - p0
-        shapes[k] = (float(np.sqrt(np.mean(np.sum(d[outside] ** 2, axis=1))))
-                     if np.any(outside) else 0.0)
-        slacks[k] = float(np.min(constraints.slack(path))) if len(constraints) else 0.0
-        if not exhaustive and slacks[k] >= 0 and (bound is None or shapes[k] <= bound):
+        ok = (slacks[lo:hi] >= 0) & (True if bound is None else shapes[lo:hi] <= bound)
+        if np.any(ok):
+            k = lo + int(np.flatnonzero(ok)[0])
+            slacks[k + 1:], shapes[k + 1:] = np.nan, np.nan
             n_ok = k + 1 if bound is None else int(np.sum(shapes[:k + 1] <= bound))
-            return LineSearchResult(negative_weight=float(lam), feasible=True,
+            return LineSearchResult(negative_weight=float(grid[k]), feasible=True,
                                     min_slack=float(slacks[k]), shape_to_p0=float(shapes[k]),
                                     n_shape_ok=n_ok, bound=bound, grid=grid,
                                     slacks=slacks, shapes=shapes, base_bound=bound,
@@ -165,6 +219,23 @@ def lambda_line_search(generate, p0, constraints, outside, bound, grid, relax=2,
                             min_slack=float(slacks[k]), shape_to_p0=float(shapes[k]),
                             n_shape_ok=int(np.sum(ok)), bound=used, grid=grid, slacks=slacks,
                             shapes=shapes, base_bound=bound, limited_by=limited)
+
+
+def _judge(paths, p0, constraints, outside):
+    """Return the smallest slacks and shapes (n_paths,) of plans (n_paths, n, D) to ``p0``.
+
+    A stack whose plans do not have ``p0``'s shape gets slack -inf and shape inf.
+    """
+    paths = np.asarray(paths, float)
+    m = len(paths)
+    if paths.ndim != 3 or paths.shape[1:] != p0.shape:
+        return np.full(m, -np.inf), np.full(m, np.inf)
+    d = paths - p0
+    shapes = (np.sqrt(np.mean(np.sum(d[:, outside] ** 2, axis=2), axis=1))
+              if np.any(outside) else np.zeros(m))
+    slacks = (np.min(constraints.slack(paths), axis=1) if len(constraints)
+              else np.zeros(m))
+    return slacks, shapes
 
 
 def _choose_clearance(slacks, shapes, bound, widenings, growth):
@@ -217,7 +288,7 @@ class GuardStep(NamedTuple):
 
 
 def search_grid(model, settings):
-    """The guard's candidate lambdas for ``model``: ``settings``' grid up to its top.
+    """Return the guard's candidate lambdas for ``model``: ``settings``' grid up to its top.
 
     The top is the model's ``max_negative_weight`` (``search_range="grid"``) or the trained
     path's top (``"trained"``).
@@ -235,7 +306,7 @@ def search_grid(model, settings):
 
 def guard_line_search(model, start, goal, constraints, settings=None, *, p0=None, outside=None,
                       bound=None, duration=None, n_points=None):
-    """The shape guard for one request: the query lambda, its plan and the search's record.
+    """Run the shape guard for one request: the query lambda, its plan and the record.
 
     One call of the line search of docs/method.md, 7.5 (:func:`lambda_line_search`) on
     ``model``'s plans for (``start``, ``goal``) against the stored contacts.
@@ -257,7 +328,8 @@ def guard_line_search(model, start, goal, constraints, settings=None, *, p0=None
         window from every constraint's index (:meth:`Constraints.outside`).
     bound : float, optional
         Shape bound in position units; when None ``shape_bound_fraction`` times the
-        demonstrations' spread (:func:`demos_spread` of ``model.positive_paths_``).
+        demonstrations' spread (:func:`demos_spread` of ``model.positive_paths_``, cached per
+        model and positives).
     duration, n_points : optional
         Passed to ``model.generate``.
 
@@ -266,6 +338,13 @@ def guard_line_search(model, start, goal, constraints, settings=None, *, p0=None
     GuardStep
         ``(negative_weight, trajectory, record)``: the chosen lambda, its plan (a
         ``Trajectory``, settling tail included) and the :class:`LineSearchResult`.
+
+    Notes
+    -----
+    A model with ``generate_positions`` (:class:`PNDMP`) has the grid's plans generated in
+    blocks of :data:`SEARCH_BLOCK` lambdas, one rollout each (their positions up to x = 1 are
+    those of ``generate`` to the last bit); other models are asked ``generate`` one lambda
+    at a time.
     """
     from ._settings import TargetLoopSettings
 
@@ -280,19 +359,26 @@ def guard_line_search(model, start, goal, constraints, settings=None, *, p0=None
         plans[lam] = traj
         return traj
 
+    batch = getattr(model, "generate_positions", None)
     if p0 is None:
-        first = generate(0.0)
-        p0 = np.asarray(first.position, float)[:int(first.end_index) + 1]
+        if batch is None:
+            first = generate(0.0)
+            p0 = np.asarray(first.position, float)[:int(first.end_index) + 1]
+        else:
+            p0 = batch(start, goal, [0.0], duration=duration, n_points=n_points)[0]
     p0 = np.asarray(p0, float)
     n = len(p0)
     if outside is None:
         outside = constraints.outside(n, settings.effective_shape_window)
     if bound is None:
-        bound = settings.shape_bound_fraction * demos_spread(model.positive_paths_, n)
+        bound = settings.shape_bound_fraction * _model_spread(model, n)
+    steps = getattr(model, "n_points", 0) if n_points is None else n_points
+    generate_many = None if batch is None or n > int(steps) else (   # a p0 past x = 1: one by one
+        lambda lams: batch(start, goal, lams, duration=duration, n_points=n_points)[:, :n])
     record = lambda_line_search(lambda lam: np.asarray(generate(lam).position, float)[:n], p0,
                                 constraints, outside, bound, search_grid(model, settings),
                                 relax=settings.max_widenings, growth=settings.bound_growth,
-                                widening=settings.widening)
+                                widening=settings.widening, generate_many=generate_many)
     lam = record.negative_weight
     traj = plans.get(lam)
     if traj is None:
