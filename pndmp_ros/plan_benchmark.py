@@ -101,7 +101,7 @@ def poses_table(model):
 
 
 def guard_model():
-    """The guard's model: the benchmark's positives plus one negative (the arc 3 cm down)."""
+    """Fit the guard's model: the benchmark's positives plus one negative (the arc 3 cm down)."""
     positives = _demos()
     t, p = positives[2]
     negative = (t, p - np.outer(np.sin(np.pi * t / t[-1]), [0.0, 0.0, 0.03]))
@@ -110,7 +110,7 @@ def guard_model():
 
 
 def guard_core(factory, model, mode, n_contacts):
-    """A server core on ``model`` in ``mode`` with ``n_contacts`` stored contacts.
+    """Build a server core on ``model`` in ``mode`` with ``n_contacts`` stored contacts.
 
     The contacts lie under the middle of the lambda = 0 plan (30-60 % of it, where a detour
     can lift): normals -z, depth 4 mm, the collector's 3 mm margin.

@@ -310,26 +310,28 @@ class TrajectoryServerCore:
         return lam, note, traj
 
     def _guard_search(self, model, start, goal, duration, n_points):
-        """One line search of the guard for a request (uncached)."""
+        """One line search of the guard for a request (uncached): ``(lambda, note, plan)``.
+
+        The lambda = 0 plan and the grid's plans are positions up to x = 1 only
+        (``PNDMP.generate_positions``, the grid in batches); the plan returned is the chosen
+        lambda's, settling tail included, what ``model.generate`` gives for the request.
+        """
         from pndmp_core.dagger import constraints_for_plan, guard_line_search
 
-        search = _UpToTheEnd(model)
-        p0 = np.asarray(search.generate(start, goal, duration=duration, n_points=n_points,
-                                        negative_weight=0.0).position, float)
+        p0 = model.generate_positions(start, goal, [0.0], duration=duration,
+                                      n_points=n_points)[0]
         constraints = constraints_for_plan(p0, self.contacts, radius=self.constraint_radius,
-                                           need_factor=self.settings.need_factor,
-                                           side_across=self.settings.side_across,
-                                           window=self.settings.window)
+                                           need_factor=self.settings.need_factor)
         if len(constraints) == 0:
             return 0.0, " (guarded: no stored contact near this plan)", None
-        step = guard_line_search(search, start, goal, constraints, self.settings, p0=p0,
+        step = guard_line_search(model, start, goal, constraints, self.settings, p0=p0,
                                  duration=duration, n_points=n_points)
         record = step.record
         limited = f", {record.limited_by}" if record.limited_by else ""
         return float(step.negative_weight), (
             f" (guarded: {len(constraints)} contacts near, min slack "
             f"{record.min_slack * 1000:.1f} mm, shape {record.shape_to_p0 * 1000:.1f} mm of "
-            f"bound {record.bound * 1000:.1f} mm{limited})"), None
+            f"bound {record.bound * 1000:.1f} mm{limited})"), step.trajectory
 
     # ------------------------------------------------------------------ messages
     def handle_plan(self, request, now):
@@ -383,22 +385,3 @@ def _given(q):
     if not np.all(np.isfinite(q)) or norm == 0 or np.allclose(q / norm, [0, 0, 0, 1]):
         return None
     return q / norm
-
-
-class _UpToTheEnd:
-    """The model for the guard's line search: plans up to the motion's end (x = 1) only.
-
-    The search compares positions up to x = 1, which are the same to the last bit with or
-    without the settling tail (the rollout is causal), and a plan without its tail costs about
-    half (``bench/ros_plan.py``); the chosen lambda's plan is then generated in full.
-    """
-
-    def __init__(self, model):
-        self._model = model
-
-    def generate(self, *args, **kwargs):
-        kwargs["settle"] = False
-        return self._model.generate(*args, **kwargs)
-
-    def __getattr__(self, name):
-        return getattr(self._model, name)
