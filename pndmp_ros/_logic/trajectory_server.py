@@ -321,7 +321,9 @@ class TrajectoryServerCore:
         p0 = model.generate_positions(start, goal, [0.0], duration=duration,
                                       n_points=n_points)[0]
         constraints = constraints_for_plan(p0, self.contacts, radius=self.constraint_radius,
-                                           need_factor=self.settings.need_factor)
+                                           need_factor=self.settings.need_factor,
+                                           side_across=self.settings.side_across,
+                                           window=self.settings.window)
         if len(constraints) == 0:
             return 0.0, " (guarded: no stored contact near this plan)", None
         step = guard_line_search(model, start, goal, constraints, self.settings, p0=p0,
