@@ -151,6 +151,10 @@ def _suite_case(spec, settings, model_kwargs, max_iter):
                      settings=TargetLoopSettings(**settings))
         spread = demos_spread(case.positives, len(res.targets.p0))
         its = res.iterations
+        p0 = res.targets.p0
+        plan = np.asarray(its[-1].trajectory.position, float)[:len(p0)]
+        offset = np.linalg.norm(plan - p0, axis=1)
+        target = np.linalg.norm(res.targets.offset(), axis=1)
         scale = 1e3 if case.unit == "m" else 1.0
         off = case.required_clearance
         return dict(scenario=case.scenario, name=case.name, meta=case.meta, ok=res.success,
@@ -159,21 +163,54 @@ def _suite_case(spec, settings, model_kwargs, max_iter):
                     lambdas=[r.query_lambda for r in its],
                     shape_p0=[r.shape_to_p0 / spread for r in its],
                     bounds=[r.shape_bound / spread for r in its],
-                    limited=[r.limited_by for r in its])
+                    limited=[r.limited_by for r in its],
+                    deformation=float(np.sqrt(np.mean(offset ** 2))),
+                    plan_width=_width(offset), target_width=_width(target))
     finally:
         case.close()
 
 
+def _width(d):
+    """Share of the motion between the first and last sample where ``d`` reaches half its peak.
+
+    As ``bench/minimal_detour.py --shape`` measures it; 0 for an offset that is zero.
+    """
+    if len(d) == 0 or d.max() <= 0:
+        return 0.0
+    idx = np.flatnonzero(d >= 0.5 * d.max())
+    return (idx[-1] - idx[0] + 1) / len(d)
+
+
+def _detour_deformations(path):
+    """``{(scenario, case name): deformation}`` of the minimal detour in a partial file."""
+    import json
+
+    from pndmp_experiments.minimal_detour import DETOUR
+    out = {}
+    for line in open(path):
+        if line.strip():
+            for rec in json.loads(line).get("records", []):
+                if rec["method"] == DETOUR and rec["cleared"]:
+                    out[(rec["scenario"], rec["case"])] = rec["deformation"]
+    return out
+
+
 def suite(scenarios, seeds, settings, model_kwargs, max_iter=8, n_jobs=1, widths=None,
-          fractions=None):
-    """The target loop on the benchmark's cases (module docstring); prints, returns rows."""
+          fractions=None, detour=None, base_seed=0):
+    """The target loop on the benchmark's cases (module docstring); prints, returns rows.
+
+    ``detour``: a partial file of ``pndmp experiment obstacles`` with the minimal detour's
+    records; each cleared case's deformation is then divided by the detour's. ``base_seed``:
+    the benchmark's ``--seed`` (its cases' seeds are ``base_seed + 0, 1, 2, ...``; ``seeds``
+    are those offsets); another than 0 gives cases no table of the benchmark used.
+    """
     from pndmp_experiments._common import parallel_map
     from pndmp_experiments.obstacle_suite import case_specs
     specs = []
     for scenario in scenarios:
-        for spec in case_specs(scenario, 0):
+        for spec in case_specs(scenario, base_seed):
             param = spec[2] if isinstance(spec[2], tuple) else (None, spec[2])
-            if spec[1] not in seeds or (widths and param[0] not in widths) or (
+            if spec[1] - base_seed not in seeds or (widths and param[0] not in widths) or (
                     fractions and param[1] not in fractions):
                 continue
             specs.append(spec)
@@ -182,16 +219,23 @@ def suite(scenarios, seeds, settings, model_kwargs, max_iter=8, n_jobs=1, widths
         rows = parallel_map(_suite_case, jobs, n_jobs=n_jobs)
     else:
         rows = [_suite_case(*job) for job in jobs]
+    detours = _detour_deformations(detour) if detour else {}
+    for r in rows:
+        d = detours.get((r["scenario"], r["name"]))
+        r["to_detour"] = r["deformation"] / d if d and r["ok"] else float("nan")
     for r in rows:
         print(f"{r['scenario']:17s} {r['name']:32s} {'yes' if r['ok'] else 'no ':3s} "
               f"{r['n_iter']:2d} clearance {r['clearance'][0]:+.3g} -> {r['clearance'][-1]:+.3g}"
               f"  toP0 {r['shape_p0'][-1]:.2f}  lambda "
               f"{[round(v, 2) for v in r['lambdas']]}  bound "
               f"{[round(v, 2) for v in r['bounds'][1:]]}  limited "
-              f"{''.join((v or '?')[0] for v in r['limited'][1:])}  {r['wall']:.1f} s",
+              f"{''.join((v or '?')[0] for v in r['limited'][1:])}  deformation "
+              f"{r['deformation']:.3g} (/ detour {r['to_detour']:.2f}), width plan "
+              f"{r['plan_width']:.2f} target {r['target_width']:.2f}  {r['wall']:.1f} s",
               flush=True)
     print("summary: scenario, depth: cleared, cleared in <= 4, mean iterations (cleared), "
-          "median toP0 / spread (cleared)")
+          "median toP0 / spread, deformation / detour, plan's and target's offset width "
+          "(cleared)")
     for scenario in scenarios:
         sel = [r for r in rows if r["scenario"] == scenario]
         for f in sorted({r["meta"].get("depth_fraction") for r in sel},
@@ -201,8 +245,21 @@ def suite(scenarios, seeds, settings, model_kwargs, max_iter=8, n_jobs=1, widths
             print(f"  {scenario:17s} {f!s:5s} {len(ok)}/{len(rs)} cleared, "
                   f"{sum(r['n_iter'] <= 4 for r in ok)}/{len(rs)} in <= 4, "
                   f"{np.mean([r['n_iter'] for r in ok]) if ok else float('nan'):.2f} it, "
-                  f"toP0 {np.median([r['shape_p0'][-1] for r in ok]) if ok else float('nan'):.2f}")
+                  f"toP0 {np.median([r['shape_p0'][-1] for r in ok]) if ok else float('nan'):.2f}"
+                  f", / detour {_median(r['to_detour'] for r in ok):.2f}, width "
+                  f"{_median(r['plan_width'] for r in ok):.2f} / "
+                  f"{_median(r['target_width'] for r in ok):.2f}")
+        ok = [r for r in sel if r["ok"]]
+        print(f"  {scenario:17s} all   {len(ok)}/{len(sel)} cleared, / detour "
+              f"{_median(r['to_detour'] for r in ok):.2f}, width "
+              f"{_median(r['plan_width'] for r in ok):.2f} / "
+              f"{_median(r['target_width'] for r in ok):.2f}")
     return rows
+
+
+def _median(values):
+    values = [v for v in values if np.isfinite(v)]
+    return float(np.median(values)) if values else float("nan")
 
 
 def timing(specs, settings, lock, max_iter=8):
@@ -272,6 +329,11 @@ def build_parser():
                     help="graded: depths as fractions of the spread")
     ap.add_argument("--dagger", default="{}", help="extra dagger keyword arguments (literal)")
     ap.add_argument("--model", default="{}", help="extra PNDMP settings (literal)")
+    ap.add_argument("--base-seed", type=int, default=0,
+                    help="suite: the benchmark's --seed (its cases' seeds are base + 0, 1, ...)")
+    ap.add_argument("--detour", default="",
+                    help="suite: an obstacles_partial.jsonl with the minimal detour's records "
+                         "(each case's deformation / the detour's)")
     return ap
 
 
@@ -289,7 +351,7 @@ def main(argv=None):
         suite(args.scenarios.split(","), [int(v) for v in args.seeds.split(",")],
               ast.literal_eval(args.settings), mk, args.max_iter, args.jobs,
               widths=tuple(float(w) for w in args.widths.split(",")) if args.widths else None,
-              fractions=fractions)
+              fractions=fractions, detour=args.detour or None, base_seed=args.base_seed)
     elif args.scenario == "timing":
         from pndmp_experiments.obstacle_suite import case_specs
         seeds = [int(v) for v in args.seeds.split(",")]
