@@ -19,7 +19,9 @@ in this run:
 - the Path build alone (``arrays_to_path``), fast path and generic;
 - ``handle_plan`` (fast path) with a model that has a lambda path, fixed at lambda 0.5 and
   guarded with 0, 10 and 50 stored contacts, every request new to the server (a table of its
-  own, ratios against the fixed ``handle_plan``: issue 17 asks for at most 3x);
+  own, ratios against the fixed ``handle_plan``: issue 17 asks for at most 3x), each with a
+  warm model and on the first request after a new model (:class:`FirstRequest`: a fresh copy
+  of the model per request, its caches empty, as after every retrain of the DAgger loop);
 - the floor no server can beat: rclpy ``serialize_message`` + ``deserialize_message`` of the
   same response (and each alone).
 
@@ -128,18 +130,53 @@ def guard_core(factory, model, mode, n_contacts):
     return core
 
 
+class FirstRequest:
+    """A ``handle_plan`` measure on the first request after a model is (re)installed.
+
+    :meth:`prepare` (not timed) installs a fresh copy of the model in ``core``, built from its
+    dict as the server builds a model that arrives on the model topic, so that the request
+    finds every cache of the model empty (forcings, conditioners, the lambda path's
+    parameters, the guard's spread); calling the instance then times what that first request
+    costs. The copies are made ahead (:data:`BLOCK` at a time), so that building them is not
+    measured.
+    """
+
+    def __init__(self, core, model, request, now):
+        self.core = core
+        self._blueprint = model.to_dict()
+        self._request = request
+        self._now = now
+        self._spare = []
+
+    def prepare(self):
+        """Install a fresh copy of the model (and forget the guard's remembered choices)."""
+        if not self._spare:
+            self._spare = [PNDMP.from_dict(self._blueprint) for _ in range(BLOCK)]
+        self.core.set_model(self._spare.pop())
+        self.core._guard_cache.clear()
+
+    def __call__(self):
+        """Answer the request (the measured part)."""
+        return self.core.handle_plan(self._request, self._now)
+
+
 def guard_table(repeats=50):
     """Print ``TrajectoryServerCore.plan`` times: fixed vs guarded with 0, 10, 50 contacts.
 
     The model has a lambda path (the benchmark's positives plus one negative: the middle arc
     pushed 3 cm down); the stored contacts lie along the lambda = 0 plan's first half (normals
     -z, depth 4 mm, the collector's 3 mm margin), so every one is near the request. Plain
-    ``plan`` (no message building): the guard's cost is the line search's plans.
+    ``plan`` (no message building): the guard's cost is the line search's plans. The rows
+    "new model" install a fresh copy of the model (from its dict) before each request (not
+    timed).
     """
     model = guard_model()
+    blueprint = model.to_dict()
     rows = [("fixed (negative_weight 0.5)", "fixed", 0, True)]
     rows += [(f"guarded, {k} contacts, {'new' if cold else 'repeated'} request", "guarded",
               k, cold) for k in (0, 10, 50) for cold in (True, False)]
+    rows += [(f"{'fixed' if mode == 'fixed' else f'guarded, {k} contacts'}, new model",
+              mode, k, "model") for mode, k in (("fixed", 0), ("guarded", 10), ("guarded", 50))]
     print(f"plan (TrajectoryServerCore.plan, {repeats} requests each), model with a lambda "
           "path")
     print(f"{'mode':<42} | {'p50 ms':>7} | {'p99 ms':>7} | {'lambda':>6} | "
@@ -150,6 +187,8 @@ def guard_table(repeats=50):
         core = guard_core(None, model, mode, k)
         samples = []
         for _ in range(repeats):
+            if cold == "model":                  # the first request after a new model
+                core.set_model(PNDMP.from_dict(blueprint))
             if cold:
                 core._guard_cache.clear()        # every request new to the server
             t0 = time.perf_counter()
@@ -328,6 +367,11 @@ def ros_table(model, model_path, args):
                 c._guard_cache.clear()
                 return c.handle_plan(request, now)
             measures[_guard_row(mode, k)] = handle
+        # ... and the first request after a new model (every plan of the ROS DAgger loop:
+        # retrain -> plan -> execute): a fresh copy of the model per request, caches empty
+        for mode, k in (("fixed", 0), ("guarded", 0), ("guarded", 10), ("guarded", 50)):
+            measures[_guard_row(mode, k, cold=True)] = FirstRequest(
+                guard_core(fast, guarded, mode, k), guarded, request, now)
         response_type = type(response)
         measures["serialise (rclpy)"] = lambda: serialize_message(response)
         measures["deserialise (rclpy)"] = lambda: deserialize_message(data, response_type)
@@ -335,6 +379,7 @@ def ros_table(model, model_path, args):
                                                         response_type)
         for fn in measures.values():                            # warm-up
             for _ in range(20):
+                getattr(fn, "prepare", _nothing)()
                 fn()
         gc.freeze()                     # as spin_node does in the server, before spinning
         rows = {name: [] for name in measures}
@@ -344,7 +389,9 @@ def ros_table(model, model_path, args):
         for start in range(0, args.n, BLOCK):
             for name, fn in measures.items():
                 samples = rows[name]
+                prepare = getattr(fn, "prepare", _nothing)     # not timed
                 for _ in range(min(BLOCK, args.n - start)):
+                    prepare()
                     t0 = time.perf_counter()
                     fn()
                     samples.append(time.perf_counter() - t0)
@@ -386,26 +433,44 @@ def ros_table(model, model_path, args):
     return server_rc
 
 
-def _guard_row(mode, n_contacts):
-    return ("guard handle_plan, fixed 0.5" if mode == "fixed"
+def _nothing():
+    """Do nothing (the preparation of a measure that needs none)."""
+
+
+def _guard_row(mode, n_contacts, cold=False):
+    name = ("guard handle_plan, fixed 0.5" if mode == "fixed"
             else f"guard handle_plan, guarded, {n_contacts} contacts")
+    return name + (", new model" if cold else "")
 
 
 def guard_handle_table(rows):
-    """Print guarded ``handle_plan`` against fixed ``handle_plan`` (measured in one run)."""
+    """Print guarded ``handle_plan`` against fixed ``handle_plan`` (measured in one run).
+
+    Two rows per measure: a warm model (every request new to the server, the model's caches
+    full) and the first request after a new model (:class:`FirstRequest`); ratios against
+    the warm fixed ``handle_plan`` and against the fixed one of the same kind.
+    """
     fixed = _stats(rows[_guard_row("fixed", 0)])[0]
+    fixed_cold = _stats(rows[_guard_row("fixed", 0, cold=True)])[0]
     print("handle_plan (fast factory) with the lambda-path model: fixed at 0.5 against "
-          "guarded, every request new (issue 17, section 3: guarded within 3x of fixed)")
-    print(f"{'measure':<38} | {'p50 ms':>7} | {'p99 ms':>7} | {'max ms':>7} | "
-          f"{'p50 / fixed':>11}")
-    print("-" * 82)
-    worst = 0.0
+          "guarded, every request new, the model warm or new for the request (issue 17, "
+          "section 3: guarded within 3x of fixed)")
+    print(f"{'measure':<50} | {'p50 ms':>7} | {'p99 ms':>7} | {'max ms':>7} | "
+          f"{'/ fixed':>7} | {'/ fixed, same kind':>18}")
+    print("-" * 114)
+    worst = worst_cold = 0.0
     for name, values in rows.items():
         p50, p99, top = _stats(values)
-        worst = max(worst, p50 / fixed)
-        print(f"{name[len('guard '):]:<38} | {p50:7.2f} | {p99:7.2f} | {top:7.2f} | "
-              f"{p50 / fixed:11.2f}")
-    print(f"target (issue 17): guarded handle_plan p50 <= 3 x fixed: worst {worst:.2f} x")
+        cold = name.endswith(", new model")
+        same = p50 / (fixed_cold if cold else fixed)
+        if cold:
+            worst_cold = max(worst_cold, p50 / fixed)
+        else:
+            worst = max(worst, p50 / fixed)
+        print(f"{name[len('guard '):]:<50} | {p50:7.2f} | {p99:7.2f} | {top:7.2f} | "
+              f"{p50 / fixed:7.2f} | {same:18.2f}")
+    print(f"target (issue 17): guarded handle_plan p50 <= 3 x fixed: worst {worst:.2f} x "
+          f"(warm model), {worst_cold:.2f} x (new model, against the warm fixed one)")
     print()
 
 
