@@ -201,9 +201,13 @@ class TargetStrategy:
     def learn(self, run, traj, plan, outcome):
         """Target negative (replacing the last), refit, guard; ``(negative, search)``."""
         end = _motion_end(traj, len(plan))
-        if not outcome.contacts:
-            logger.warning("dagger: a failure without contacts; its executed path is added "
-                           "as a negative")
+        if not any(0 <= int(c.index) < end for c in outcome.contacts):
+            # no contact, or contacts only in the settling tail (past x = 1, where no
+            # target acts): the executed path is what the failure says
+            logger.warning("dagger: a failure without contacts %s; its executed path is "
+                           "added as a negative",
+                           "within the motion (only in its settling tail)"
+                           if outcome.contacts else "")
             negative = run.demo(traj, _executed_negative(plan, outcome)[:end], end)
             run.model.partial_fit(negatives=[negative])
             return negative, None

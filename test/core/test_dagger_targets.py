@@ -378,3 +378,27 @@ def test_dagger_target_errors():
     with pytest.raises(ValueError, match=re.escape(
             "search_range must be one of 'grid', 'trained', got 'all'.")):
         dagger(None, START, GOAL, None, settings=TargetLoopSettings(search_range="all"))
+
+
+def test_a_failure_touching_only_in_the_settling_tail_adds_its_executed_path(caplog):
+    """Contacts past x = 1 (a plan settling onto its goal into something) are outside every
+    target's reach: the loop goes on with the executed path as the negative, and says so."""
+    from pndmp_core.dagger import Outcome
+
+    pos = _one_sided()
+    model = _model(pos, k=4)
+
+    class TailToucher:
+        def execute(self, traj):
+            plan, times = traj.position, traj.t
+            last = len(plan) - 1
+            touch = Contact(index=last, point=np.asarray(plan[last], float),
+                            normal=np.array([0.0, 1.0]), depth=0.01)
+            return Outcome(False, np.asarray(plan, float), np.asarray(times, float),
+                           contacts=[touch], min_clearance=-0.01)
+
+    with caplog.at_level("WARNING", logger="pndmp_core.dagger"):
+        res = dagger(model, START, GOAL, TailToucher(), max_iter=3, positives_for_shape=pos)
+    assert not res.success and res.n_iter == 3
+    assert res.iterations[0].trajectory.end_index < len(res.iterations[0].trajectory.position) - 1
+    assert "without contacts within the motion" in caplog.text
