@@ -92,10 +92,15 @@ def to_chart(params):
 
 
 def from_chart(chart, floor=0.0):
-    """Inverse of :func:`to_chart`: softmax of the weights, ``expm`` of the log-covariances."""
+    """Inverse of :func:`to_chart`: softmax of the weights, ``expm`` of the log-covariances.
+
+    The chart's arrays may carry leading axes (stacked mixtures: weights (..., K), means
+    (..., K, F), log-covariances (..., K, F, F)); each mixture's result is the unstacked one's.
+    """
     log_w, means, log_cov = chart
-    w = np.exp(log_w - log_w.max())
-    return MixtureParams(w / w.sum(), np.array(means, copy=True), sym_expm(log_cov, floor))
+    w = np.exp(log_w - log_w.max(axis=-1, keepdims=True))
+    return MixtureParams(w / w.sum(axis=-1, keepdims=True), np.array(means, copy=True),
+                         sym_expm(log_cov, floor))
 
 
 @dataclass
@@ -166,6 +171,97 @@ class LambdaPath:
         a, b = self._charts[i], self._charts[i + 1]
         chart = tuple((1.0 - t) * pa + t * pb for pa, pb in zip(a, b))
         return from_chart(chart, floor=self.reg)
+
+    def standardised_at_many(self, negative_weights):
+        """Return the parameters at several negative weights, standardised, stacked.
+
+        Row ``l`` of each array is :meth:`standardised_at` ``(negative_weights[l])`` to the
+        bit: the same interpolation, softmax and symmetric matrix exponential, each computed
+        for all the lambdas (and components) in one call.
+
+        Parameters
+        ----------
+        negative_weights : array-like of float, shape (n_lambdas,)
+            Each in [0, max_negative_weight] (any value when the grid has one point).
+
+        Returns
+        -------
+        weights : ndarray of shape (n_lambdas, n_components)
+        means : ndarray of shape (n_lambdas, n_components, n_features)
+        covariances : ndarray of shape (n_lambdas, n_components, n_features, n_features)
+
+        Raises
+        ------
+        ValueError
+            If a negative weight is not finite, negative or above ``max_negative_weight``.
+        """
+        lams = np.asarray(negative_weights, dtype=float)
+        if lams.ndim != 1:
+            raise ValueError(f"negative_weights must be 1-D, got shape {lams.shape}.")
+        if lams.size and not (np.isfinite(lams).all() and lams.min() >= 0.0):
+            for lam in lams[~np.isfinite(lams) | (lams < 0.0)]:
+                check_scalar(float(lam), "negative_weight", low=0.0)    # its message
+        grid = self.negative_weights
+        if len(grid) > 1 and lams.size and lams.max() > self.max_negative_weight:
+            lam = float(lams[np.argmax(lams > self.max_negative_weight)])
+            raise ValueError(
+                f"negative_weight must be in [0, {self.max_negative_weight:g}] (the "
+                f"extrapolation limit max_negative_weight), got {lam!r}."
+            )
+        if len(grid) == 1:
+            p = self.params[0]
+            return tuple(np.repeat(a[None], len(lams), axis=0)
+                         for a in (p.weights, p.means, p.covariances))
+        # the first grid point >= lam: lam itself (a trained fit) or the segment's end
+        hit = np.searchsorted(grid, lams, side="left")
+        on_grid = grid[np.minimum(hit, len(grid) - 1)] == lams
+        off = ~on_grid
+        if off.any():
+            lam = lams[off]
+            # segment index: interpolation inside the grid, the last segment beyond it
+            i = np.minimum(hit[off] - 1, len(grid) - 2)
+            t = (lam - grid[i]) / (grid[i + 1] - grid[i])
+            stacks = getattr(self, "_chart_stacks", None)
+            if stacks is None:
+                stacks = self._chart_stacks = tuple(
+                    np.stack([chart[j] for chart in self._charts]) for j in range(3))
+            chart = []
+            for stack in stacks:
+                ti = t.reshape((-1,) + (1,) * (stack.ndim - 1))
+                chart.append((1.0 - ti) * stack[i] + ti * stack[i + 1])
+            p = from_chart(chart, floor=self.reg)
+            if not on_grid.any():
+                return p.weights, p.means, p.covariances
+        first = self.params[0]
+        L, (K, F) = len(lams), first.means.shape
+        weights = np.empty((L, K))
+        means = np.empty((L, K, F))
+        covariances = np.empty((L, K, F, F))
+        if off.any():
+            weights[off], means[off], covariances[off] = p.weights, p.means, p.covariances
+        for g in set(hit[on_grid].tolist()):
+            rows = on_grid & (hit == g)
+            p = self.params[g]
+            weights[rows], means[rows], covariances[rows] = p.weights, p.means, p.covariances
+        return weights, means, covariances
+
+    def at_many(self, negative_weights):
+        """Return the parameters at several negative weights in data units, stacked.
+
+        Row ``l`` of each array is the corresponding array of :meth:`at`
+        ``(negative_weights[l])`` to the bit (see :meth:`standardised_at_many`).
+
+        Returns
+        -------
+        weights : ndarray of shape (n_lambdas, n_components)
+        means : ndarray of shape (n_lambdas, n_components, n_features)
+            Data units.
+        covariances : ndarray of shape (n_lambdas, n_components, n_features, n_features)
+            Data units squared.
+        """
+        weights, means, covariances = self.standardised_at_many(negative_weights)
+        return (weights, self.center + means * self.scale,
+                covariances * np.outer(self.scale, self.scale))
 
     def at(self, negative_weight):
         """Parameters at ``negative_weight`` in data units (cached per value).

@@ -18,6 +18,10 @@ Schur complements) depend only on the mixture, not on the queries: :func:`gmr_co
 computes them once into a :class:`GMRConditioner`, whose ``predict`` is a handful of
 vectorised array operations over (queries x components). :func:`gmr_predict` does both in one
 call. The hot path of trajectory generation keeps a conditioner and calls ``predict``.
+:func:`gmr_condition_stack` does the same for a stack of mixtures of one shape (the lambda
+path at several lambdas): one :class:`GMRConditionerStack` whose ``predict`` conditions every
+mixture at the same queries in one pass, each mixture's result equal to its own
+:class:`GMRConditioner`'s to the bit.
 
 References
 ----------
@@ -33,7 +37,8 @@ from scipy.linalg.lapack import dtrtri as _trtri
 
 from .validation import check_array
 
-__all__ = ["GMRConditioner", "gmr_condition", "gmr_predict"]
+__all__ = ["GMRConditioner", "GMRConditionerStack", "gmr_condition", "gmr_condition_stack",
+           "gmr_predict"]
 
 _LOG_2PI = np.log(2.0 * np.pi)
 #: queries per block in GMRConditioner.predict (temporaries of a few hundred kB)
@@ -277,6 +282,225 @@ def gmr_condition(weights, means, covariances, input_indices, output_indices=Non
         log_weights = np.log(weights)
     return GMRConditioner(log_weights, means[:, idx_in], means[:, idx_out], prec_chol, coef,
                           cond_cov)
+
+
+class GMRConditionerStack:
+    """Per-component quantities of a stack of L mixtures of one shape, for one split.
+
+    Built by :func:`gmr_condition_stack`; do not construct directly. The attributes are those
+    of :class:`GMRConditioner` with a leading axis of length L (``log_weights`` (L, K),
+    ``means_in`` (L, K, n_in), ..., ``cond_cov`` (L, K, n_out, n_out)); row ``l`` of each is
+    what :func:`gmr_condition` gives for mixture ``l``, to the bit.
+    """
+
+    def __init__(self, log_weights, means_in, means_out, prec_chol_in, coef, cond_cov):
+        self.log_weights = log_weights
+        self.means_in = means_in
+        self.means_out = means_out
+        self.prec_chol_in = prec_chol_in
+        self.coef = coef
+        self.cond_cov = cond_cov
+        log_det_prec = np.log(np.diagonal(prec_chol_in, axis1=2, axis2=3)).sum(axis=2)
+        self.log_norm_in = log_weights - 0.5 * means_in.shape[2] * _LOG_2PI + log_det_prec
+
+    def __len__(self):
+        """Return the number of mixtures L."""
+        return self.means_in.shape[0]
+
+    @property
+    def n_inputs(self):
+        """Number of input variables n_in."""
+        return self.means_in.shape[2]
+
+    @property
+    def n_outputs(self):
+        """Number of output variables n_out."""
+        return self.means_out.shape[2]
+
+    def _log_resp(self, X_in):
+        """Return the log responsibilities (L, K, n) and input differences (L, n_in, K, n).
+
+        The differences are an array when n_in = 1, else a list of L arrays (n_in, K, n).
+
+        :meth:`GMRConditioner._log_resp` with a leading mixture axis: the same element-wise
+        operations, the same reductions over components along the same (non-innermost) axis.
+        """
+        if self.n_inputs == 1:
+            diff = X_in.T[None, :, None, :] - self.means_in.transpose(0, 2, 1)[:, :, :, None]
+            z2 = np.square(diff[:, 0] * self.prec_chol_in[:, :, 0, 0][:, :, None])
+        else:
+            # the differences and their einsums one mixture at a time, as GMRConditioner's:
+            # einsum's order of summation follows its operands' memory layout, which a
+            # stacked array changes (the last bit differs when K = 1)
+            diff = [X_in.T[:, None, :] - m.T[:, :, None] for m in self.means_in]
+            z2 = np.stack([np.einsum("jkn,jkn->kn", z, z) for z in (
+                np.einsum("ikn,kij->jkn", d, p) for d, p in zip(diff, self.prec_chol_in))])
+        log_joint = self.log_norm_in[:, :, None] - 0.5 * z2           # (L, K, n)
+        top = np.max(log_joint, axis=1)                                # (L, n)
+        empty = np.isneginf(top)
+        shift = np.where(empty, 0.0, top)
+        with np.errstate(under="ignore", divide="ignore"):
+            log_norm = shift + np.log(np.exp(log_joint - shift[:, None]).sum(axis=1))
+        log_resp = log_joint - np.where(empty, 0.0, log_norm)[:, None]
+        if np.any(empty):
+            log_resp.transpose(0, 2, 1)[empty] = -np.log(log_joint.shape[1])
+        return log_resp, diff
+
+    def predict(self, X_in, return_covariance=True):
+        """Return the conditional means and covariances of every mixture at the same queries.
+
+        Parameters
+        ----------
+        X_in : ndarray of shape (n_samples, n_in)
+            Input values, shared by the L mixtures (trusted: no validation here).
+        return_covariance : bool, default=True
+            Also return the conditional covariances.
+
+        Returns
+        -------
+        mean : ndarray of shape (L, n_samples, n_out)
+            ``mean[l]`` is ``GMRConditioner.predict`` of mixture ``l``, to the bit.
+        covariance : ndarray of shape (L, n_samples, n_out, n_out)
+            Only when ``return_covariance``.
+        """
+        n = X_in.shape[0]
+        size = max(1, _CHUNK // min(n, _CHUNK))         # mixtures per block
+        if n > _CHUNK or len(self) > size:
+            # the query blocks of GMRConditioner.predict, so that every product has its
+            # shape; and blocks of mixtures, so that the temporaries stay as small as its
+            parts = [self.rows(lo, lo + size)._predict(X_in[i:i + _CHUNK], return_covariance)
+                     for lo in range(0, len(self), size) for i in range(0, n, _CHUNK)]
+            n_blocks = -(-n // _CHUNK)
+            rows = [parts[j:j + n_blocks] for j in range(0, len(parts), n_blocks)]
+            if not return_covariance:
+                return np.concatenate([np.concatenate(r, axis=1) for r in rows])
+            return tuple(np.concatenate([np.concatenate([p[m] for p in r], axis=1)
+                                         for r in rows]) for m in (0, 1))
+        return self._predict(X_in, return_covariance)
+
+    def rows(self, lo, hi):
+        """Return the stack of mixtures ``lo`` to ``hi`` (views; their results unchanged)."""
+        part = object.__new__(GMRConditionerStack)
+        for name in ("log_weights", "means_in", "means_out", "prec_chol_in", "coef",
+                     "cond_cov", "log_norm_in"):
+            setattr(part, name, getattr(self, name)[lo:hi])
+        return part
+
+    def _predict(self, X_in, return_covariance):
+        """Return :meth:`predict` for at most ``_CHUNK`` queries, in one pass."""
+        log_h, diff = self._log_resp(X_in)
+        h = np.exp(log_h)                                              # (L, K, n)
+        # conditional means m_k(x) = mu_k^O + coef_k (x - mu_k^I), shape (L, n_out, K, n)
+        if self.n_inputs == 1:
+            cond_means = (self.coef[:, :, :, 0].transpose(0, 2, 1)[:, :, :, None]
+                          * diff[:, 0][:, None])
+        else:                           # per mixture (see _log_resp)
+            cond_means = np.stack([np.einsum("koi,ikn->okn", c, d)
+                                   for c, d in zip(self.coef, diff)])
+        cond_means += self.means_out.transpose(0, 2, 1)[:, :, :, None]
+        mean = np.einsum("lkn,lokn->lno", h, cond_means)               # (L, n, n_out)
+        if not return_covariance:
+            return mean
+        n_mix, n_comp, n = h.shape
+        n_out = self.n_outputs
+        dev = cond_means - mean.transpose(0, 2, 1)[:, :, None, :]     # (L, n_out, K, n)
+        hdev = h[:, None] * dev
+        cov = np.matmul(h.transpose(0, 2, 1),
+                        self.cond_cov.reshape(n_mix, n_comp, n_out * n_out)).reshape(
+                            n_mix, n, n_out, n_out)
+        for a in range(n_out):
+            for b in range(a, n_out):
+                term = np.einsum("lkn,lkn->ln", hdev[:, a], dev[:, b])
+                cov[:, :, a, b] += term
+                if b != a:
+                    cov[:, :, b, a] += term
+        return mean, cov
+
+
+def gmr_condition_stack(weights, means, covariances, input_indices, output_indices=None):
+    """Precompute the GMR quantities of a stack of mixtures of one shape, for one split.
+
+    :func:`gmr_condition` for L mixtures at once (the lambda path's mixtures at L lambdas):
+    every per-component quantity is computed for all mixtures and components in one array
+    operation, and row ``l`` of the result is :func:`gmr_condition` of mixture ``l`` to the
+    bit.
+
+    Parameters
+    ----------
+    weights : array-like of shape (L, n_components)
+        Mixture weights (non-negative; each row renormalised to sum to 1).
+    means : array-like of shape (L, n_components, n_features)
+    covariances : array-like of shape (L, n_components, n_features, n_features)
+    input_indices, output_indices
+        As for :func:`gmr_condition`.
+
+    Returns
+    -------
+    GMRConditionerStack
+
+    Raises
+    ------
+    ValueError
+        As :func:`gmr_condition`, for any mixture of the stack.
+    """
+    means = check_array(means, "means", ndim=3)
+    n_mix, n_components, n_features = means.shape
+    weights = check_array(weights, "weights", ndim=2)
+    if weights.shape != (n_mix, n_components):
+        raise ValueError(
+            f"weights must have shape ({n_mix}, {n_components}), got {weights.shape}."
+        )
+    if np.any(weights < 0) or not np.all(np.any(weights > 0, axis=1)):
+        raise ValueError("weights must be non-negative with a positive sum in every row.")
+    covariances = check_array(covariances, "covariances", ndim=4)
+    if covariances.shape != (n_mix, n_components, n_features, n_features):
+        raise ValueError(
+            "covariances must have shape "
+            f"{(n_mix, n_components, n_features, n_features)}, got {covariances.shape}."
+        )
+    weights = weights / weights.sum(axis=1, keepdims=True)
+    idx_in = _check_indices(input_indices, n_features, "input_indices")
+    if output_indices is None:
+        idx_out = np.setdiff1d(np.arange(n_features), idx_in)
+        if idx_out.size == 0:
+            raise ValueError(
+                "output_indices must be non-empty; input_indices covers all "
+                f"{n_features} features."
+            )
+    else:
+        idx_out = _check_indices(output_indices, n_features, "output_indices")
+    common = np.intersect1d(idx_in, idx_out)
+    if common.size:
+        raise ValueError(
+            f"input_indices and output_indices must be disjoint, got both containing "
+            f"{common.tolist()}."
+        )
+    n_in = idx_in.size
+    s_ii = covariances[:, :, idx_in[:, None], idx_in[None, :]]         # (L, K, n_in, n_in)
+    s_oi = covariances[:, :, idx_out[:, None], idx_in[None, :]]        # (L, K, n_out, n_in)
+    s_oo = covariances[:, :, idx_out[:, None], idx_out[None, :]]       # (L, K, n_out, n_out)
+    try:
+        chol = np.linalg.cholesky(0.5 * (s_ii + s_ii.transpose(0, 1, 3, 2)))
+    except np.linalg.LinAlgError:
+        raise ValueError(
+            "covariances must have a positive definite input block for every component; "
+            "raise the eigenvalue floor of the mixture."
+        ) from None
+    if n_in == 1:
+        prec_chol = 1.0 / chol
+    else:
+        prec_chol = np.empty_like(chol)
+        for index in np.ndindex(n_mix, n_components):
+            inv_l, info = _trtri(chol[index], lower=1)
+            prec_chol[index] = inv_l.T
+    w = s_oi @ prec_chol                                               # Sigma^OI L^-T
+    coef = w @ prec_chol.transpose(0, 1, 3, 2)                         # Sigma^OI Sigma^II^-1
+    cond_cov = s_oo - w @ w.transpose(0, 1, 3, 2)
+    cond_cov = 0.5 * (cond_cov + cond_cov.transpose(0, 1, 3, 2))
+    with np.errstate(divide="ignore"):
+        log_weights = np.log(weights)
+    return GMRConditionerStack(log_weights, means[:, :, idx_in], means[:, :, idx_out],
+                               prec_chol, coef, cond_cov)
 
 
 def gmr_predict(weights, means, covariances, X_in, input_indices, output_indices=None):

@@ -49,7 +49,7 @@ from .dmp import (DIFFERENTIATORS, DMPSettings, OrientationGMR, amplitude_factor
 from .dmp._orientation_demos import orientation_paths, split_orientation, split_orientations
 from .extrapolation import fit_lambda_path
 from .demonstration import Demonstration, as_demonstration
-from .gmr import gmr_condition
+from .gmr import gmr_condition, gmr_condition_stack
 from .trajectory import Trajectory
 
 __all__ = ["PNDMP"]
@@ -484,6 +484,8 @@ class PNDMP:
 
         They depend on lambda, T and n only (not on start and goal), so a plan service that
         answers many requests at one setting computes them once. The arrays are read-only.
+        An entry that :meth:`_forcing_many` left without its covariance gets it from the
+        conditioning that entry keeps (the GMR of that one lambda, same bits).
 
         Returns
         -------
@@ -493,7 +495,14 @@ class PNDMP:
         """
         key = (negative_weight, duration, n_points)
         cached = self._forcings.get(key)
-        if cached is None:
+        if cached is not None and cached[2] is None:         # the mean of a batch only
+            t, applied, _, (row, s) = cached
+            cov = row.predict(s[:, None])[1][0]
+            force_cov = cov / np.square(s)[:, None, None] if self.force_target == "applied" \
+                else cov
+            force_cov.flags.writeable = False
+            cached = self._forcings[key] = (t, applied, force_cov)
+        elif cached is None:
             settings = self.settings_
             t = time_grid(duration, n_points=n_points)
             s = phase(t / duration, settings.alpha_s)
@@ -509,6 +518,70 @@ class PNDMP:
                 self._forcings.clear()
             self._forcings[key] = cached
         return cached
+
+    def _forcing_many(self, negative_weights, duration, n_points, covariance=True):
+        """Return :meth:`_forcing` of several lambdas, those not cached computed in one go.
+
+        The lambda path's parameters of the missing lambdas (:meth:`LambdaPath.at_many`),
+        their conditioning (:func:`pndmp_core.gmr.gmr_condition_stack`) and the GMR at the
+        phase samples are each one vectorised computation over lambdas, components and
+        samples; each lambda's arrays equal :meth:`_forcing`'s to the bit and go into the same
+        cache, so later requests (and :meth:`generate`) reuse them.
+
+        Parameters
+        ----------
+        negative_weights : sequence of float, length n_lambdas
+            Each in [0, max_negative_weight].
+        duration : float
+            Seconds.
+        n_points : int
+        covariance : bool, default=True
+            Compute the forcing's covariance too. Without, the missing lambdas' entries hold
+            None in its place and their conditioning (about half the GMR's work saved:
+            positions need only the mean), and :meth:`_forcing` completes an entry when
+            :meth:`generate` asks for it.
+
+        Returns
+        -------
+        list of tuple
+            ``(t, applied, force_cov, ...)`` per lambda, as :meth:`_forcing` returns them
+            (read-only arrays of shapes (n_points,), (n_points, n_dims),
+            (n_points, n_dims, n_dims)); ``force_cov`` may be None when ``covariance`` is
+            False.
+        """
+        cache = self._forcings
+        found = {lam: cache.get((lam, duration, n_points)) for lam in negative_weights}
+        missing = [lam for lam, cached in found.items()
+                   if cached is None or (covariance and cached[2] is None)]
+        if missing:
+            t = time_grid(duration, n_points=n_points)
+            s = phase(t / duration, self.settings_.alpha_s)
+            D = self.n_dims_
+            stack = gmr_condition_stack(*self.path_.at_many(missing), [0],
+                                        list(range(1, D + 1)))
+            if covariance:
+                mean, cov = stack.predict(s[:, None])        # (L, n, D), (L, n, D, D)
+            else:
+                mean, cov = stack.predict(s[:, None], return_covariance=False), None
+            if self.force_target == "applied":
+                applied = mean
+                force_cov = None if cov is None else cov / np.square(s)[:, None, None]
+            else:
+                applied, force_cov = s[:, None] * mean, cov
+            t.flags.writeable = False
+            for j, lam in enumerate(missing):
+                a = applied[j]
+                a.flags.writeable = False
+                if force_cov is None:
+                    found[lam] = (t, a, None, (stack.rows(j, j + 1), s))
+                else:
+                    c = force_cov[j]
+                    c.flags.writeable = False
+                    found[lam] = (t, a, c)
+                if len(cache) >= _CACHE_SIZE:
+                    cache.clear()
+                cache[(lam, duration, n_points)] = found[lam]
+        return [found[lam] for lam in negative_weights]
 
     def _request(self, start, goal, duration, n_points):
         """Check a request: ``(start, goal, duration in s, n_points)`` with the defaults."""
@@ -534,10 +607,12 @@ class PNDMP:
 
         For every ``lam`` of ``negative_weights`` the result is
         ``generate(start, goal, duration, n_points, lam).position[:n_points]`` to the last
-        bit: the forcings of all lambdas (cached per lambda, see :meth:`generate`) are stacked
-        as the columns of one applied forcing, and one rollout without settling runs the same
-        recurrence on every column. Settling only appends samples after ``x = 1`` (the rollout
-        is causal), so the positions before are those of :meth:`generate` with or without it.
+        bit: the forcings of all lambdas (cached per lambda, see :meth:`generate`; those not
+        cached yet computed together, one GMR over lambdas, components and samples, equal to
+        the per-lambda ones to the bit) are stacked as the columns of one applied forcing, and
+        one rollout without settling runs the same recurrence on every column. Settling only
+        appends samples after ``x = 1`` (the rollout is causal), so the positions before are
+        those of :meth:`generate` with or without it.
         The shape guard's line search judges its candidate lambdas with this
         (:func:`pndmp_core.dagger.guard_line_search`).
 
@@ -565,7 +640,7 @@ class PNDMP:
         D = self.n_dims_
         if not lams:
             return np.zeros((0, n, D))
-        forcings = [self._forcing(lam, T, n) for lam in lams]
+        forcings = self._forcing_many(lams, T, n, covariance=False)
         applied = np.concatenate([f[1] for f in forcings], axis=1)      # (n, n_lambdas D)
         if np.any(self.scaled_dims_):
             applied = applied * np.tile(amplitude_factors(start, goal, self.scaled_dims_),
