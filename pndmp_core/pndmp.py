@@ -496,8 +496,8 @@ class PNDMP:
         key = (negative_weight, duration, n_points)
         cached = self._forcings.get(key)
         if cached is not None and cached[2] is None:         # the mean of a batch only
-            t, applied, _, (row, s) = cached
-            cov = row.predict(s[:, None])[1][0]
+            t, applied, _, (stack, j, s) = cached
+            cov = stack.rows(j, j + 1).predict(s[:, None])[1][0]
             force_cov = cov / np.square(s)[:, None, None] if self.force_target == "applied" \
                 else cov
             force_cov.flags.writeable = False
@@ -573,7 +573,7 @@ class PNDMP:
                 a = applied[j]
                 a.flags.writeable = False
                 if force_cov is None:
-                    found[lam] = (t, a, None, (stack.rows(j, j + 1), s))
+                    found[lam] = (t, a, None, (stack, j, s))
                 else:
                     c = force_cov[j]
                     c.flags.writeable = False
