@@ -129,8 +129,9 @@ class LineSearchResult:
     limited_by: str = ""
 
 
-#: lambdas a batched line search generates at once (a cold forcing costs ~0.3 ms a lambda,
-#: a batch's rollout a few microseconds a lambda: bench/ros_plan.py)
+#: lambdas a batched line search generates at once (a block's cold forcings cost ~0.15 ms
+#: plus ~0.02 ms a lambda, computed together by PNDMP._forcing_many; a batch's rollout a few
+#: microseconds a lambda: bench/ros_plan.py)
 SEARCH_BLOCK = 8
 
 
