@@ -134,6 +134,7 @@ class TrajectoryServerCore:
         self.settings = TargetLoopSettings() if settings is None else settings
         self.contacts = StoredContacts(np.zeros((0, 3)), np.zeros((0, 3)), [])
         self.contacts_retrain = 0
+        self._contacts_version = 0      # bumped with every set of stored contacts
         self._guard_cache = {}          # request -> (lambda, note): the line search's choice
 
     def set_constraints_json(self, text):
@@ -152,6 +153,7 @@ class TrajectoryServerCore:
         self.contacts = StoredContacts.from_json(data)
         self.contacts_retrain = int(data.get("retrain", 0))
         self.settings = settings
+        self._contacts_version += 1
         self._guard_cache = {}
         self.log.info(f"constraints of retrain {self.contacts_retrain}: {len(self.contacts)} "
                       f"stored contacts, margin {self.contacts.margin * 1000:g} mm")
@@ -277,7 +279,7 @@ class TrajectoryServerCore:
             n_points = self.n_points if self.n_points > 0 else None
             lam, note, traj = self.negative_weight, "", None
             if self.plan_mode == "guarded":
-                lam, note, traj = self._guard(loaded.model, start, goal, duration, n_points)
+                lam, note, traj = self._guard(loaded, start, goal, duration, n_points)
             if traj is None or extra:
                 traj = loaded.model.generate(start, goal, duration=duration,
                                              n_points=n_points, negative_weight=lam, **extra)
@@ -293,12 +295,17 @@ class TrajectoryServerCore:
                           times=traj.t, positions=traj.position, orientation=q,
                           model_version=loaded.version)
 
-    def _guard(self, model, start, goal, duration, n_points):
-        """Guarded mode: ``(lambda, note, plan or None)`` for one request (class docstring)."""
+    def _guard(self, loaded, start, goal, duration, n_points):
+        """Guarded mode: ``(lambda, note, plan or None)`` for one request (class docstring).
+
+        ``loaded`` is the installed model with its version: the remembered choices are keyed
+        by the model's and the contacts' versions (an id could be reused by a new object).
+        """
+        model = loaded.model
         if len(self.contacts) == 0 or getattr(model, "negative_weight", 0) == 0:
             return 0.0, " (guarded: no stored contact)", None
         # the same request to the same model and contacts gets the same choice: remembered
-        key = (id(model), id(self.contacts), tuple(np.round(start, 9)),
+        key = (loaded.version, self._contacts_version, tuple(np.round(start, 9)),
                tuple(np.round(goal, 9)), duration, n_points)
         if key in self._guard_cache:
             lam, note = self._guard_cache[key]

@@ -78,6 +78,20 @@ def test_near_contacts_get_the_loops_line_search(model):
     assert record.shape_to_p0 <= record.bound * (1 + 1e-9) or record.limited_by
 
 
+def test_a_new_model_is_searched_again_not_remembered(model):
+    """The remembered choice belongs to a model version, not to an object: a model refitted
+    in place and installed again (or a new one that takes a freed model's id) gets its own
+    search."""
+    contacts = _contacts(model)
+    server = _server(model, contacts)
+    first = server.plan(START, GOAL)
+    assert "guarded: " in first.message and "(remembered)" in server.plan(START, GOAL).message
+    server.set_model(model)                   # the same object, a new version
+    again = server.plan(START, GOAL)
+    assert "guarded: " in again.message and "(remembered)" not in again.message
+    np.testing.assert_array_equal(again.positions, first.positions)
+
+
 def test_fixed_mode_plans_at_negative_weight(model):
     server = TrajectoryServerCore(None, negative_weight=0.5, plan_mode="fixed")
     server.set_model(model)
