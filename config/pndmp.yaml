@@ -51,7 +51,7 @@
     # target loop: half-width of a failure window around the contacts [samples]
     target_window: 30
     # target loop: ramp of the force-domain bump [samples]
-    target_ramp: 60
+    target_ramp: 15
     # target loop: target negatives as a force bump's response (force) or as p0 - G / c (position)
     target_domain: "force"
     # target loop: a region's away direction fixed at its first failure (fixed) or each failure's own (per_failure)
@@ -67,9 +67,9 @@
     # target loop: shape bound: RMSE to the lambda = 0 plan outside the failure windows, as a fraction of the demonstrations' spread [fraction]
     target_shape_bound_fraction: 0.5
     # target loop: half-width around the failure regions left out of the shape bound; 0 means the ramp (force domain) or the window (position domain) [samples]
-    target_shape_window: 0
+    target_shape_window: 60
     # target loop: a stored contact's need: its scaled depth times this [dimensionless]
-    target_need_factor: 1.2
+    target_need_factor: 1.0
     # target loop: lambdas the guard searches: the whole grid (grid) or up to the trained top (trained)
     target_search_range: "grid"
     # target loop: candidate query lambdas, increasing [dimensionless]

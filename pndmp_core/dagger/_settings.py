@@ -57,8 +57,10 @@ class TargetLoopSettings:
     window : int, default=30
         Samples: half-width of a failure window (contacts' span +- window) and of the
         informative displacement.
-    ramp : int, default=60
-        Samples: raised-cosine ramp of the force-domain bump.
+    ramp : int, default=15
+        Samples: raised-cosine ramp of the force-domain bump (60 before issue 17: the plans'
+        detours were 2.8-3.0x the minimal detour there, 1.9-2.1x at 15 with ``need_factor``
+        1.0; docs/decisions/dagger.md, "Narrower, lower detours").
     domain : {"force", "position"}, default="force"
         Target negatives as a force bump's DMP response, or as ``p0 - G / c``.
     direction : {"fixed", "per_failure"}, default="fixed"
@@ -80,11 +82,15 @@ class TargetLoopSettings:
     shape_bound_fraction : float, default=0.5
         Fraction of the spread: the guard's bound on the RMSE to the lambda = 0 plan outside
         every failure window.
-    shape_window : int, default=0
+    shape_window : int, default=60
         Samples: half-width around the failure regions excluded from the shape bound; 0 means
         ``ramp`` in the force domain (the bump's support), ``window`` in the position domain.
-    need_factor : float, default=1.2
-        A constraint's need is its (scaled) contact depth times this.
+        60 is the window of before issue 17 (when it was the ramp): a plan's offset reaches
+        past the 15-sample bump (the DMP's response), and judging it there widened the bound
+        and cleared 3 fewer deep boxes of 36.
+    need_factor : float, default=1.0
+        A constraint's need is its (scaled) contact depth times this (1.2 before issue 17:
+        the plans overshot the clearance; same decision as ``ramp``).
     search_range : {"grid", "trained"}, default="grid"
         The guard searches the whole grid (extrapolated beyond the trained lambda path, up to
         the model's ``max_negative_weight``) or only up to the trained top.
@@ -113,7 +119,7 @@ class TargetLoopSettings:
                      0.0, 10.0, low_closed=False)
     window: int = _f(30, "half-width of a failure window around the contacts", "samples",
                      1, 100000)
-    ramp: int = _f(60, "ramp of the force-domain bump", "samples", 1, 100000)
+    ramp: int = _f(15, "ramp of the force-domain bump", "samples", 1, 100000)
     domain: str = _f("force", "target negatives as a force bump's response (force) or as "
                               "p0 - G / c (position)", "", choices=("force", "position"))
     direction: str = _f("fixed", "a region's away direction fixed at its first failure "
@@ -134,10 +140,10 @@ class TargetLoopSettings:
                                           "the failure windows, as a fraction of the "
                                           "demonstrations' spread", "fraction", 0.0, 100.0,
                                      low_closed=False)
-    shape_window: int = _f(0, "half-width around the failure regions left out of the shape "
-                              "bound; 0 means the ramp (force domain) or the window "
-                              "(position domain)", "samples", 0, 100000)
-    need_factor: float = _f(1.2, "a stored contact's need: its scaled depth times this",
+    shape_window: int = _f(60, "half-width around the failure regions left out of the "
+                               "shape bound; 0 means the ramp (force domain) or the window "
+                               "(position domain)", "samples", 0, 100000)
+    need_factor: float = _f(1.0, "a stored contact's need: its scaled depth times this",
                             "dimensionless", 0.0, 100.0, low_closed=False)
     search_range: str = _f("grid", "lambdas the guard searches: the whole grid (grid) or up "
                                    "to the trained top (trained)", "",

@@ -166,7 +166,7 @@ class TargetNegatives:
         Integral gain: ``G <- G - gain E``.
     window : int, default=30
         Half-width (samples) of the informative displacement and of a region's window.
-    ramp : int, default=60
+    ramp : int, default=15
         Ramp (samples) of the force bump.
     domain : {"force", "position"}, default="force"
     direction : {"fixed", "per_failure"}, default="fixed"
@@ -187,7 +187,7 @@ class TargetNegatives:
         contact says it (the rule of before).
     """
 
-    def __init__(self, p0, times, settings, *, c=1.0, push=1.2, gain=0.6, window=30, ramp=60,
+    def __init__(self, p0, times, settings, *, c=1.0, push=1.2, gain=0.6, window=30, ramp=15,
                  domain="force", direction="fixed", method="foh", side_across=0.0):
         self.p0 = check_array(p0, "p0", ndim=2, min_rows=2)
         self.times = np.asarray(times, float)

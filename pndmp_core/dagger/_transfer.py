@@ -78,7 +78,7 @@ class StoredContacts:
                              f"{exc!r}") from None
 
 
-def constraints_for_plan(p0, contacts, *, radius, need_factor=1.2, side_across=0.5,
+def constraints_for_plan(p0, contacts, *, radius, need_factor=1.0, side_across=0.5,
                          window=30):
     """The :class:`Constraints` that ``contacts`` put on the lambda = 0 plan ``p0``.
 
@@ -89,7 +89,7 @@ def constraints_for_plan(p0, contacts, *, radius, need_factor=1.2, side_across=0
     contacts : StoredContacts
     radius : float
         Contacts whose tip position is farther than this from ``p0`` are ignored, m.
-    need_factor : float, default=1.2
+    need_factor : float, default=1.0
         The need is this times the deficit (depth + margin, corrected by how much deeper the
         nearest sample of ``p0`` sits towards the obstacle than the rollout's tip did), as the
         DAgger loop scales its own (:class:`TargetLoopSettings.need_factor`).

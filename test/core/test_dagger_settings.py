@@ -33,14 +33,17 @@ def _model(**kw):
 
 def test_defaults_are_the_measured_loop_and_every_field_has_a_unit_and_a_range():
     s = TargetLoopSettings()
+    # ramp, need_factor and shape_window as measured in issue 17 (docs/decisions/dagger.md,
+    # "Narrower, lower detours")
     assert (s.push, s.gain, s.window, s.ramp, s.domain, s.direction) == (
-        1.2, 0.6, 30, 60, "force", "fixed")
+        1.2, 0.6, 30, 15, "force", "fixed")
     assert (s.shape_bound_fraction, s.need_factor, s.search_range, s.deficit_floor) == (
-        0.5, 1.2, "grid", 0.05)
+        0.5, 1.0, "grid", 0.05)
     assert s.trust_region is None and s.model_params() == {"trust_region": None}
     np.testing.assert_array_equal(s.grid(), default_lambda_grid())
-    assert s.effective_shape_window == 60                       # the ramp, force domain
-    assert s.replace(domain="position").effective_shape_window == 30
+    assert s.shape_window == s.effective_shape_window == 60
+    assert s.replace(shape_window=0).effective_shape_window == 15     # the ramp, force domain
+    assert s.replace(shape_window=0, domain="position").effective_shape_window == 30
     assert s.replace(shape_window=45).effective_shape_window == 45
     for name, default, ros, meta in settings_fields():
         assert meta["doc"], name
@@ -133,9 +136,11 @@ def test_guard_line_search_is_one_call_from_model_and_stored_contacts():
     constraints = Constraints(2)
     first = res.iterations[0]
     end = first.trajectory.end_index + 1
-    fresh = TargetNegatives(state.p0, state.times, res.model.settings_, c=state.c)
-    target_failure(fresh, constraints, first.trajectory.position[:end], first.outcome, 1.2,
-                   0.05 * demos_spread(_one_sided(), end))
+    s = TargetLoopSettings()                          # what the loop ran with
+    fresh = TargetNegatives(state.p0, state.times, res.model.settings_, c=state.c,
+                            **s.negatives_kwargs())
+    target_failure(fresh, constraints, first.trajectory.position[:end], first.outcome,
+                   s.need_factor, s.deficit_floor * demos_spread(_one_sided(), end))
     step = guard_line_search(res.model, START, GOAL, constraints)
     assert isinstance(step, GuardStep)
     lam, traj, record = step                          # unpacks as a triple

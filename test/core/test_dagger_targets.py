@@ -165,17 +165,22 @@ def _plan_and_targets(model):
     return tr, end, p0, TargetNegatives(p0, tr.t[:end], model.settings_)
 
 
-def test_force_domain_negative_has_a_one_signed_force_signature():
+@pytest.mark.parametrize("ramp", [60, 15])
+def test_force_domain_negative_has_a_one_signed_force_signature(ramp):
     model = _model()
-    tr, end, p0, s = _plan_and_targets(model)
+    tr, end, p0, _ = _plan_and_targets(model)
+    s = TargetNegatives(p0, tr.t[:end], model.settings_, ramp=ramp)
     s.add_failure(p0, _contacts(p0, range(90, 111), [0.0, -1.0], 0.5))
     demo = lambda p: dict(times=tr.t[:end], positions=p, start=START, goal=GOAL)  # noqa: E731
     f0, fn = model.force_samples([demo(p0), demo(s.negative())])
     along = (fn[:, 1:] - f0[:, 1:]) @ s.regions[0].direction
     peak = np.abs(along).max()
     assert peak > 1.0
-    # into the obstacle everywhere: the wrong-sign part is at most 0.1 % of the peak
-    assert -along.min() <= 1e-3 * peak if along.max() == peak else along.max() <= 1e-3 * peak
+    # into the obstacle everywhere: the wrong-sign part is the force extraction's
+    # second-order discretisation error, which grows as 1 / ramp^2 (measured 0.018 % of the
+    # peak at 60 samples, 0.32 % at 15): at most 0.1 % at 60, scaled
+    tol = 1e-3 * (60 / ramp) ** 2
+    assert -along.min() <= tol * peak if along.max() == peak else along.max() <= tol * peak
     assert along.max() == peak                       # direction points into the obstacle
     # the negative's offset at the deepest contact is -G / c
     r = s.regions[0]

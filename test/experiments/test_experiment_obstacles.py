@@ -246,7 +246,8 @@ def test_the_deficit_floor_takes_a_graze_past_contact():
 
     case = list(build_cases("graded2d-outside", 0, quick=True))[0]
     assert case.meta["depth_fraction"] == GRADED_FRACTIONS[0]
-    before = TargetLoopSettings(widening="fallback", max_widenings=2, side_across=0.0)
+    before = TargetLoopSettings(widening="fallback", max_widenings=2, side_across=0.0,
+                                ramp=60, need_factor=1.2, shape_window=0)
     runs = {}
     for floor in (0.0, 0.05, None):
         one_step = dict(n_path_steps=1, path_tol=1e-6) if floor is not None else {}
