@@ -650,6 +650,40 @@ class PNDMP:
                          self.settings_, method=self.integrator, settle=False)
         return result.position.reshape(n, L, D).transpose(1, 0, 2)
 
+    def precompute_forcing(self, negative_weights, duration=None, n_points=None):
+        """Compute the forcing of several lambdas in one batch and cache it; return self.
+
+        What :meth:`generate_positions` (and :meth:`generate`) would compute on first use of
+        each lambda at this duration and number of points (the forcing depends on neither
+        start nor goal), done ahead: a plan service that installs a new model fills its
+        guard's grid once (~1 ms for 57 lambdas), so that the first request's line search
+        costs its rollouts only. The cached arrays are the ones a first use would compute,
+        to the bit.
+
+        Parameters
+        ----------
+        negative_weights : array-like of float, shape (n_lambdas,)
+            Each >= 0 (beyond ``max_negative_weight`` the lambda path extrapolates).
+        duration : float or None, default=None
+            Seconds; None means ``duration_``.
+        n_points : int or None, default=None
+            None means ``n_points``.
+        """
+        if not hasattr(self, "path_"):
+            raise NotFittedError("This PNDMP instance is not fitted yet; call 'fit' before "
+                                 "using 'precompute_forcing'.")
+        T = self.duration_ if duration is None else check_scalar(
+            duration, "duration", low=0.0, low_closed=False)
+        n = self.n_points if n_points is None else check_scalar(
+            n_points, "n_points", kind=numbers.Integral, low=2)
+        lams = np.atleast_1d(np.asarray(negative_weights, dtype=float))
+        if lams.ndim != 1:
+            raise ValueError(f"negative_weights must be 1-D, got shape {lams.shape}.")
+        lams = [float(check_scalar(float(lam), "negative_weight", low=0.0)) for lam in lams]
+        if lams:
+            self._forcing_many(lams, float(T), int(n), covariance=False)
+        return self
+
     def generate(self, start, goal, duration=None, n_points=None, negative_weight=None,
                  settle=None, *, start_orientation=None, goal_orientation=None):
         """Generate a trajectory from ``start`` to ``goal``.

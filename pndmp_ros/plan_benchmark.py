@@ -160,6 +160,30 @@ class FirstRequest:
         return self.core.handle_plan(self._request, self._now)
 
 
+class Install:
+    """A measure: ``core.set_model`` of a fresh copy of ``model`` (the copy made ahead).
+
+    A guarded server computes its guard's grid forcing there
+    (:meth:`pndmp_core.pndmp.PNDMP.precompute_forcing`): this is where that cost goes.
+    """
+
+    def __init__(self, core, model):
+        self.core = core
+        self._blueprint = model.to_dict()
+        self._spare = []
+        self._next = None
+
+    def prepare(self):
+        """Make the next copy (not timed)."""
+        if not self._spare:
+            self._spare = [PNDMP.from_dict(self._blueprint) for _ in range(BLOCK)]
+        self._next = self._spare.pop()
+
+    def __call__(self):
+        """Install it (the measured part)."""
+        return self.core.set_model(self._next)
+
+
 def guard_table(repeats=50):
     """Print ``TrajectoryServerCore.plan`` times: fixed vs guarded with 0, 10, 50 contacts.
 
@@ -372,6 +396,9 @@ def ros_table(model, model_path, args):
         for mode, k in (("fixed", 0), ("guarded", 0), ("guarded", 10), ("guarded", 50)):
             measures[_guard_row(mode, k, cold=True)] = FirstRequest(
                 guard_core(fast, guarded, mode, k), guarded, request, now)
+        # ... whose line search forcing a guarded server computes when the model arrives
+        for mode in ("fixed", "guarded"):
+            measures[f"install {mode}"] = Install(guard_core(fast, guarded, mode, 10), guarded)
         response_type = type(response)
         measures["serialise (rclpy)"] = lambda: serialize_message(response)
         measures["deserialise (rclpy)"] = lambda: deserialize_message(data, response_type)
@@ -416,6 +443,7 @@ def ros_table(model, model_path, args):
           f"{'p50 / floor':>11}")
     print("-" * 82)
     guard_rows = {name: rows.pop(name) for name in list(rows) if name.startswith("guard ")}
+    install_rows = {name: rows.pop(name) for name in list(rows) if name.startswith("install ")}
     table = list(rows.items()) + [("floor: serialise + deserialise", floor)]
     for name, values in table:
         p50, p99, top = _stats(values)
@@ -428,6 +456,14 @@ def ros_table(model, model_path, args):
           f"p50 <= 1.5 x floor: {round_trip / floor_p50:.2f} x (a server answering a prebuilt "
           f"Path: {baseline / floor_p50:.2f} x)")
     guard_handle_table(guard_rows)
+    fixed_install = _stats(install_rows["install fixed"])[0]
+    print("model install (TrajectoryServerCore.set_model of a fresh copy of the lambda-path "
+          "model; a guarded server computes its grid forcing there)")
+    for name, values in install_rows.items():
+        p50, p99, top = _stats(values)
+        print(f"{name + ' server':<50} | {p50:7.2f} | {p99:7.2f} | {top:7.2f} | "
+              f"+{p50 - fixed_install:6.2f} ms")
+    print()
     print(f"trajectory server executor: {args.server_executor}; client waits with "
           f"{args.client_wait}; server exit code after SIGINT: {server_rc}")
     return server_rc

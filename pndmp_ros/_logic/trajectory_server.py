@@ -15,6 +15,7 @@ import logging
 import math
 import os
 import threading
+import time
 from dataclasses import dataclass, field
 from typing import Optional
 
@@ -186,12 +187,24 @@ class TrajectoryServerCore:
             raise ValueError("model must be a fitted PNDMP, got an unfitted one.")
         if int(model.n_dims_) != 3:
             raise ValueError(f"model must have 3 dimensions (x, y, z), got {model.n_dims_}.")
+        warmed = ""
+        if self.plan_mode == "guarded" and hasattr(model, "precompute_forcing"):
+            # the guard's grid forcing now, so that the first request after a retrain (every
+            # plan of the ROS DAgger loop) costs the line search's rollouts only
+            from pndmp_core.dagger import search_grid
+
+            t0 = time.perf_counter()
+            grid = search_grid(model, self.settings)
+            model.precompute_forcing(grid, self.duration if self.duration > 0 else None,
+                                     self.n_points if self.n_points > 0 else None)
+            warmed = (f"; the guard's {len(grid)} grid forcings in "
+                      f"{(time.perf_counter() - t0) * 1000:.1f} ms")
         with self._swap_lock:
             self._version += 1
             self._loaded = _Loaded(model=model, version=self._version, source=source)
             version = self._version
         self.log.info(f"model {version} installed from {source} "
-                      f"({model.n_components} components)")
+                      f"({model.n_components} components{warmed})")
         return version
 
     def set_model_json(self, text, source="model topic"):

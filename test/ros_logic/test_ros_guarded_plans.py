@@ -14,7 +14,7 @@ import pytest
 from ros_helpers import GOAL, START, demo
 
 from pndmp_core.dagger import (StoredContacts, TargetLoopSettings, constraints_for_plan,
-                               guard_line_search)
+                               guard_line_search, search_grid)
 from pndmp_core.pndmp import PNDMP
 from pndmp_ros._logic import TrajectoryServerCore
 
@@ -90,6 +90,35 @@ def test_a_new_model_is_searched_again_not_remembered(model):
     again = server.plan(START, GOAL)
     assert "guarded: " in again.message and "(remembered)" not in again.message
     np.testing.assert_array_equal(again.positions, first.positions)
+
+
+def test_a_guarded_server_fills_the_grid_forcing_when_a_model_arrives(model, caplog):
+    """``set_model`` computes the guard's grid forcing ahead (the first plan after a retrain
+    then costs its rollouts only); the plans are the ones computed on first use, to the bit."""
+    contacts = _contacts(model)
+    cold = PNDMP.from_dict(model.to_dict())
+    reference = cold.generate_positions(START, GOAL, search_grid(cold, TargetLoopSettings()))
+    warm = PNDMP.from_dict(model.to_dict())
+    with caplog.at_level("INFO"):
+        server = _server(warm, contacts)
+    assert "grid forcings in" in caplog.text
+    np.testing.assert_array_equal(
+        warm.generate_positions(START, GOAL, search_grid(warm, TargetLoopSettings())),
+        reference)
+    guarded = server.plan(START, GOAL)
+    # the same request to a server that installed the model without computing ahead
+    cold_server = TrajectoryServerCore(None, negative_weight=0.5, plan_mode="fixed")
+    cold_server.set_model(PNDMP.from_dict(model.to_dict()))
+    cold_server.set_constraints_json(json.dumps(dict(contacts.to_json(), retrain=1)))
+    cold_server.plan_mode = "guarded"
+    on_first_use = cold_server.plan(START, GOAL)
+    assert guarded.message == on_first_use.message
+    np.testing.assert_array_equal(guarded.positions, on_first_use.positions)
+    # a fixed-mode server computes nothing ahead
+    caplog.clear()
+    with caplog.at_level("INFO"):
+        TrajectoryServerCore(None, plan_mode="fixed").set_model(PNDMP.from_dict(model.to_dict()))
+    assert "grid forcings" not in caplog.text
 
 
 def test_fixed_mode_plans_at_negative_weight(model):
