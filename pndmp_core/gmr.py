@@ -45,6 +45,30 @@ _LOG_2PI = np.log(2.0 * np.pi)
 _CHUNK = 2048
 
 
+def _in_out_indices(input_indices, output_indices, n_features):
+    """Return the checked ``(input, output)`` index arrays; outputs default to the rest.
+
+    Raises ``ValueError`` when either is bad, the outputs would be empty, or they overlap.
+    """
+    idx_in = _check_indices(input_indices, n_features, "input_indices")
+    if output_indices is None:
+        idx_out = np.setdiff1d(np.arange(n_features), idx_in)
+        if idx_out.size == 0:
+            raise ValueError(
+                "output_indices must be non-empty; input_indices covers all "
+                f"{n_features} features."
+            )
+    else:
+        idx_out = _check_indices(output_indices, n_features, "output_indices")
+    common = np.intersect1d(idx_in, idx_out)
+    if common.size:
+        raise ValueError(
+            f"input_indices and output_indices must be disjoint, got both containing "
+            f"{common.tolist()}."
+        )
+    return idx_in, idx_out
+
+
 def _check_indices(indices, n_features, name):
     """Return ``indices`` as a 1-D int array of unique values in [0, n_features)."""
     if isinstance(indices, (numbers.Integral, np.integer)) and not isinstance(indices, bool):
@@ -238,22 +262,7 @@ def gmr_condition(weights, means, covariances, input_indices, output_indices=Non
     """
     weights, means, covariances = _check_mixture(weights, means, covariances)
     n_components, n_features = means.shape
-    idx_in = _check_indices(input_indices, n_features, "input_indices")
-    if output_indices is None:
-        idx_out = np.setdiff1d(np.arange(n_features), idx_in)
-        if idx_out.size == 0:
-            raise ValueError(
-                "output_indices must be non-empty; input_indices covers all "
-                f"{n_features} features."
-            )
-    else:
-        idx_out = _check_indices(output_indices, n_features, "output_indices")
-    common = np.intersect1d(idx_in, idx_out)
-    if common.size:
-        raise ValueError(
-            f"input_indices and output_indices must be disjoint, got both containing "
-            f"{common.tolist()}."
-        )
+    idx_in, idx_out = _in_out_indices(input_indices, output_indices, n_features)
     n_in = idx_in.size
     s_ii = covariances[:, idx_in[:, None], idx_in[None, :]]            # (K, n_in, n_in)
     s_oi = covariances[:, idx_out[:, None], idx_in[None, :]]           # (K, n_out, n_in)
@@ -459,22 +468,7 @@ def gmr_condition_stack(weights, means, covariances, input_indices, output_indic
             f"{(n_mix, n_components, n_features, n_features)}, got {covariances.shape}."
         )
     weights = weights / weights.sum(axis=1, keepdims=True)
-    idx_in = _check_indices(input_indices, n_features, "input_indices")
-    if output_indices is None:
-        idx_out = np.setdiff1d(np.arange(n_features), idx_in)
-        if idx_out.size == 0:
-            raise ValueError(
-                "output_indices must be non-empty; input_indices covers all "
-                f"{n_features} features."
-            )
-    else:
-        idx_out = _check_indices(output_indices, n_features, "output_indices")
-    common = np.intersect1d(idx_in, idx_out)
-    if common.size:
-        raise ValueError(
-            f"input_indices and output_indices must be disjoint, got both containing "
-            f"{common.tolist()}."
-        )
+    idx_in, idx_out = _in_out_indices(input_indices, output_indices, n_features)
     n_in = idx_in.size
     s_ii = covariances[:, :, idx_in[:, None], idx_in[None, :]]         # (L, K, n_in, n_in)
     s_oi = covariances[:, :, idx_out[:, None], idx_in[None, :]]        # (L, K, n_out, n_in)

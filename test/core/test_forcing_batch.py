@@ -17,8 +17,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pndmp_core.dagger import TargetLoopSettings
-from pndmp_core.dagger._guard import search_grid
+from pndmp_core.dagger import TargetLoopSettings, search_grid
 from pndmp_core.extrapolation import LambdaPath
 from pndmp_core.gmr import gmr_condition, gmr_condition_stack
 from pndmp_core.pndmp import PNDMP
